@@ -1,0 +1,46 @@
+cmake_minimum_required(VERSION 3.22)
+project(spa VERSION 0.1.0 LANGUAGES CXX)
+
+# Semantic-Preserved Point-based Human Avatar: core library + CLI + tests + benchmarks.
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(SPA_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(SPA_BUILD_FUZZERS "Build libFuzzer targets (needs clang)" OFF)
+option(SPA_USE_PCH "Precompile the LibTorch headers" ON)
+
+# Every dependency is a Debian package (scripts/setup.sh installs them); nothing is downloaded.
+find_package(Torch REQUIRED)
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(nanoflann REQUIRED)
+find_package(ZLIB REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(fmt REQUIRED)
+find_package(spdlog REQUIRED)
+find_package(Open3D REQUIRED)
+find_package(embree 3 REQUIRED)
+find_package(lemon REQUIRED)
+find_package(TinyGLTF REQUIRED)
+find_package(Threads REQUIRED)
+find_path(STB_INCLUDE_DIR stb_image.h PATH_SUFFIXES stb REQUIRED)
+
+# Python with numpy, used by tests only as a real producer/consumer of .npy/.npz/.pkl files.
+find_program(SPA_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
+
+add_subdirectory(src)
+add_subdirectory(bench)
+add_subdirectory(apps)
+
+if(SPA_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  add_subdirectory(tests)
+endif()
+if(SPA_BUILD_FUZZERS)
+  add_subdirectory(fuzz)
+endif()

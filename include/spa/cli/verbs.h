@@ -1,0 +1,23 @@
+// One function per CLI verb; each parses its own arguments (args exclude the verb name) and
+// returns an exit code. Implemented in apps/cli/verb_<name>.cpp.
+#pragma once
+#include <string>
+#include <vector>
+
+namespace spa::cli {
+
+using Args = std::vector<std::string>;
+
+int verb_make_body_model(const Args& args);
+int verb_model_info(const Args& args);
+int verb_pose(const Args& args);
+int verb_make_subject(const Args& args);
+int verb_train(const Args& args);
+int verb_animate(const Args& args);
+int verb_compose(const Args& args);
+int verb_eval(const Args& args);
+int verb_render(const Args& args);
+int verb_bench(const Args& args);
+int verb_demo(const Args& args);
+
+}  // namespace spa::cli

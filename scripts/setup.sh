@@ -1,0 +1,31 @@
+#!/usr/bin/env bash
+# Installs exactly the Debian packages spa needs that are missing. Idempotent; quiet when
+# nothing is to do. Usage: scripts/setup.sh [--tests]   (--tests adds what the tests use)
+set -euo pipefail
+
+packages=(
+  build-essential cmake pkg-config
+  libtorch-dev libopenblas0-openmp          # LibTorch; OpenBLAS-OpenMP is 50x faster than reference BLAS
+  libeigen3-dev libnanoflann-dev            # linear algebra, KD-trees
+  zlib1g-dev libstb-dev                     # npz (DEFLATE), PNG/JPEG
+  libcli11-dev nlohmann-json3-dev libspdlog-dev libfmt-dev
+  libopen3d-dev                             # screened Poisson reference mesher
+  libembree-dev                             # ray casting for renders and inside tests
+  liblemon-dev                              # exact assignment (EMD reference)
+  libtinygltf-dev                           # glTF export and its round-trip check
+  libgtest-dev libgmock-dev libbenchmark-dev
+)
+if [[ "${1:-}" == "--tests" ]]; then
+  packages+=(python3-numpy python3-scipy)   # real producers of .npy/.npz/.pkl for the tests
+fi
+
+missing=()
+for p in "${packages[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if ((${#missing[@]})); then
+  echo "setup: installing ${missing[*]}"
+  SUDO=""; [[ $(id -u) -ne 0 ]] && SUDO=sudo
+  $SUDO apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+fi

@@ -1,0 +1,20 @@
+# One core library; each area adds its sources with target_sources() in its own CMakeLists.txt.
+add_library(spa_core STATIC)
+target_include_directories(spa_core PUBLIC ${PROJECT_SOURCE_DIR}/include ${STB_INCLUDE_DIR}
+                                        ${LEMON_INCLUDE_DIRS})
+target_compile_features(spa_core PUBLIC cxx_std_17)
+target_compile_definitions(spa_core PUBLIC SPA_VERSION="${PROJECT_VERSION}"
+                                           SPA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_compile_options(spa_core PRIVATE -Wall -Wextra -Wno-unused-parameter)
+target_link_libraries(spa_core PUBLIC
+  ${TORCH_LIBRARIES} Eigen3::Eigen nanoflann::nanoflann ZLIB::ZLIB CLI11::CLI11
+  nlohmann_json::nlohmann_json fmt::fmt spdlog::spdlog Open3D::Open3D embree
+  ${LEMON_LIBRARIES} TinyGLTF::TinyGLTF Threads::Threads)
+if(SPA_USE_PCH)
+  target_precompile_headers(spa_core PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/pch.h)
+endif()
+
+# Areas in data-flow order (docs/ARCHITECTURE.md).
+foreach(area core io body data geometry losses nn mesh avatar train eval render)
+  add_subdirectory(${area})
+endforeach()

@@ -1,0 +1,31 @@
+#include "spa/core/runtime.h"
+
+#include <malloc.h>
+#include <torch/torch.h>
+
+#include <thread>
+
+namespace spa {
+
+void configure_allocator() {
+  // glibc mmaps blocks above 128 KiB and returns them on free: at 51,200 points every activation
+  // is such a block, and the page faults made a training step 2-3x slower (KERNELS.md).
+  mallopt(M_MMAP_THRESHOLD, 1 << 30);
+  mallopt(M_TRIM_THRESHOLD, 1 << 30);
+  mallopt(M_ARENA_MAX, 4);
+}
+
+void configure_runtime(const RuntimeOptions& options) {
+  static bool allocator_done = false;
+  if (!allocator_done) {
+    configure_allocator();
+    allocator_done = true;
+  }
+  int threads = options.threads;
+  if (threads <= 0) threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  torch::set_num_threads(threads);
+}
+
+int runtime_threads() { return torch::get_num_threads(); }
+
+}  // namespace spa

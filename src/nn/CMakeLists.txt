@@ -1,0 +1,3 @@
+# Sources of the 'nn' area (see docs/ARCHITECTURE.md).
+target_sources(spa_core PRIVATE
+)

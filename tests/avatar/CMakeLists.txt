@@ -1,0 +1,1 @@
+# Tests of the 'avatar' area: spa_add_test(test_avatar file.cpp ...)

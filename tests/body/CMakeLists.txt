@@ -1,0 +1,1 @@
+# Tests of the 'body' area: spa_add_test(test_body file.cpp ...)

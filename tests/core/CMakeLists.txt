@@ -1,0 +1,1 @@
+spa_add_test(test_core test_core.cpp)

@@ -1,0 +1,84 @@
+#include <gtest/gtest.h>
+
+#include <fstream>
+
+#include "spa/core/error.h"
+#include "spa/core/fs.h"
+#include "spa/core/json.h"
+#include "spa/core/mesh.h"
+#include "spa/core/progress.h"
+#include "test_util.h"
+
+using namespace spa;
+
+TEST(Error, CheckThrowsWithMessageAndLocation) {
+  try {
+    SPA_CHECK(1 + 1 == 3, "key '{}' has shape {}, expected {}", "betas", 7, 10);
+    FAIL() << "no throw";
+  } catch (const Error& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("key 'betas' has shape 7, expected 10"), std::string::npos) << m;
+    EXPECT_NE(m.find("test_core.cpp"), std::string::npos) << m;
+  }
+}
+
+TEST(Fs, AtomicWriteLeavesOldFileOnFailure) {
+  test::TempDir dir;
+  const auto p = dir / "out.txt";
+  write_text_atomic(p, "good");
+  EXPECT_THROW(write_file_atomic(p,
+                                 [](const fs::path& tmp) {
+                                   std::ofstream(tmp) << "half";
+                                   SPA_THROW("simulated failure");
+                                 }),
+               Error);
+  EXPECT_EQ(read_file_text(p), "good");
+  int files = 0;
+  for (auto& e : fs::directory_iterator(dir.path())) files += e.is_regular_file();
+  EXPECT_EQ(files, 1) << "temporary file left behind";
+}
+
+TEST(Fs, MissingFileNamesPath) {
+  try {
+    read_file_bytes("/nonexistent/x.bin");
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("/nonexistent/x.bin"), std::string::npos);
+  }
+}
+
+TEST(Json, MergePatchOverridesAndDeletes) {
+  Json base = Json::parse(R"({"a": 1, "b": {"c": 2, "d": 3}})");
+  Json out = merge_patch(base, Json::parse(R"({"b": {"c": 5, "d": null}})"));
+  EXPECT_EQ(out["a"], 1);
+  EXPECT_EQ(out["b"]["c"], 5);
+  EXPECT_FALSE(out["b"].contains("d"));
+  EXPECT_EQ(json_get<int>(out, "a", 0), 1);
+  EXPECT_EQ(json_get<int>(out, "zz", 7), 7);
+  EXPECT_THROW(json_get<int>(Json::parse(R"({"a": "x"})"), "a", 0), Error);
+}
+
+TEST(Mesh, NormalsOfTetrahedronPointOutward) {
+  MatX3f V(4, 3);
+  V << 0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 1;
+  MatX3i F(4, 3);
+  F << 0, 2, 1, 0, 1, 3, 0, 3, 2, 1, 2, 3;
+  const MatX3f N = per_face_normals(V, F);
+  const Eigen::RowVector3f centre(0.25f, 0.25f, 0.25f);
+  for (int f = 0; f < 4; ++f) {
+    const Eigen::RowVector3f c = (V.row(F(f, 0)) + V.row(F(f, 1)) + V.row(F(f, 2))) / 3.0f;
+    EXPECT_GT(N.row(f).dot(c - centre), 0) << "face " << f;
+  }
+  EXPECT_NEAR(face_areas(V, F).sum(), 1.5 + std::sqrt(3.0) / 2, 1e-5);
+  Mesh m;
+  m.vertices = V;
+  m.faces = F;
+  EXPECT_NO_THROW(validate_mesh(m, "tet"));
+  m.faces(0, 0) = 9;
+  EXPECT_THROW(validate_mesh(m, "tet"), Error);
+}
+
+TEST(Progress, FormatsDurations) {
+  EXPECT_EQ(format_duration(65), "01:05");
+  EXPECT_EQ(format_duration(3725), "1:02:05");
+}

@@ -1,0 +1,1 @@
+# Tests of the 'data' area: spa_add_test(test_data file.cpp ...)

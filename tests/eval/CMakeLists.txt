@@ -1,0 +1,1 @@
+# Tests of the 'eval' area: spa_add_test(test_eval file.cpp ...)

@@ -1,0 +1,1 @@
+# Tests of the 'geometry' area: spa_add_test(test_geometry file.cpp ...)

@@ -1,0 +1,1 @@
+# Tests of the 'mesh' area: spa_add_test(test_mesh file.cpp ...)

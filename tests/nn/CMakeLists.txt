@@ -1,0 +1,1 @@
+# Tests of the 'nn' area: spa_add_test(test_nn file.cpp ...)

@@ -1,0 +1,1 @@
+# Tests of the 'render' area: spa_add_test(test_render file.cpp ...)

@@ -1,0 +1,1 @@
+# Tests of the 'train' area: spa_add_test(test_train file.cpp ...)
