@@ -15,6 +15,6 @@ if(SPA_USE_PCH)
 endif()
 
 # Areas in data-flow order (docs/ARCHITECTURE.md).
-foreach(area core io body data geometry losses nn mesh avatar train eval render)
+foreach(area core io body data geometry losses nn mesh avatar train eval render export pipeline)
   add_subdirectory(${area})
 endforeach()

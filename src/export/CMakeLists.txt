@@ -1,0 +1,3 @@
+target_sources(spa_core PRIVATE
+  gltf_export.cpp
+)
