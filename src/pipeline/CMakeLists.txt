@@ -1,3 +1,8 @@
-# Sources of the pipeline area (animate, compose, evaluate: the verbs' engines).
+# The engines behind animate, compose, eval and export (docs/ARCHITECTURE.md "pipeline").
 target_sources(spa_core PRIVATE
+  animate.cpp
+  composite_avatar.cpp
+  evaluate.cpp
+  export_avatar.cpp
+  motion_source.cpp
 )

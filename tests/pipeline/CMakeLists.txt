@@ -1,1 +1,1 @@
-# Tests of the pipeline area
+spa_add_test(test_pipeline test_pipeline.cpp LIBS spa_cli)

@@ -1,0 +1,47 @@
+// Animation (METHOD.md sections 7-8): per frame, pose the avatar's points, mesh them, colour the
+// mesh vertices from the posed points, write the mesh; frames are pipelined so that writing (and
+// rendering) one frame overlaps posing and meshing the next.
+#pragma once
+#include <map>
+#include <string>
+#include <vector>
+
+#include "spa/body/smplx_model.h"
+#include "spa/core/fs.h"
+#include "spa/core/mesh.h"
+#include "spa/mesh/mesher.h"
+#include "spa/pipeline/composite_avatar.h"
+#include "spa/pipeline/motion_source.h"
+
+namespace spa::pipeline {
+
+struct AnimateOptions {
+  mesh::MesherOptions mesher;       // backend and its settings ("spectral" by default)
+  std::string format = "ply";       // ply | obj (mesh files)
+  bool write_points = false;        // also write the posed points (with labels) as PLY
+  bool render = false;              // a PNG per frame and a contact sheet
+  int color_neighbours = 4;         // K of the inverse-distance colour aggregation (METHOD.md section 7)
+  bool verbose = false;             // per-stage timing breakdown
+};
+
+struct AnimateReport {
+  int64_t frames = 0;
+  double seconds = 0;                            // wall time of the whole loop
+  std::map<std::string, double> stage_seconds;   // pose, mesh, colour, write (+ render)
+  std::vector<fs::path> meshes;
+};
+
+// Vertex colours by K-NN inverse-distance aggregation of per-point colours [N,3] (0..1) at the
+// mesh vertices [V,3]; d = 0 takes the coincident point's colour.
+MatX3u8 aggregate_vertex_colors(const MatX3f& vertices, const MatX3f& points, const MatX3f& point_colors, int k);
+
+// Poses, meshes and colours one frame.
+Mesh animate_frame(const CompositeAvatar& avatar, const body::SmplxModel& model, const body::SmplxParams& params,
+                   const AnimateOptions& options, std::map<std::string, double>* stage_seconds = nullptr,
+                   PosedComposite* posed = nullptr);
+
+// Writes out/<frame name>.<format> per frame (names with '/' become '_'), out/animate.json.
+AnimateReport animate(const CompositeAvatar& avatar, const body::SmplxModel& model,
+                      const std::vector<MotionFrame>& frames, const fs::path& out, const AnimateOptions& options);
+
+}  // namespace spa::pipeline

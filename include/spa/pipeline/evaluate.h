@@ -1,0 +1,47 @@
+// Evaluation against ground-truth scans (METHOD.md section 9, paper section 4): for every frame of
+// a split, animate the avatar, mesh it and compare with the scan (CD, CD-MAX, NC, volumetric IoU
+// and the authors' bounding-box IoU) over All / Hands / Face; plus two reference rows per frame:
+// the posed SMPL-X body alone (what the avatar must beat) and the scan's own points meshed by the
+// same mesher (the mesher's error: the best any point avatar can do).
+#pragma once
+#include <map>
+#include <string>
+#include <vector>
+
+#include "spa/data/xhumans.h"
+#include "spa/eval/surface_metrics.h"
+#include "spa/pipeline/animate.h"
+
+namespace spa::pipeline {
+
+struct EvalOptions {
+  std::string split = "test";  // train | test
+  FrameRange range;
+  mesh::MesherOptions mesher;
+  eval::MetricOptions metrics;
+  bool baselines = true;       // also evaluate the SMPL-X body and the meshed scan points
+  int64_t scan_points = 0;     // points sampled from the scan for the upper-bar row (0 = avatar's N)
+};
+
+struct EvalRow {
+  std::string frame, method, region;  // method: avatar | smplx | scan-points; region: all | hands | face
+  eval::SurfaceMetrics metrics;
+  double seconds = 0;                 // inference time of the method for this frame (pose + mesh + colour)
+};
+
+struct EvalReport {
+  std::vector<EvalRow> rows;
+  double train_seconds = 0;  // from the avatar's provenance
+  std::string markdown;      // the mean table
+};
+
+EvalReport evaluate_avatar(const CompositeAvatar& avatar, const body::SmplxModel& model, const data::XHumansSubject& subject,
+                           const EvalOptions& options);
+
+// Writes per_frame.csv, metrics.md and metrics.json into out (atomically each).
+void write_eval_report(const EvalReport& report, const fs::path& out);
+
+// The mean table in markdown: one row per method, columns per region.
+std::string mean_table_markdown(const std::vector<EvalRow>& rows, double train_seconds);
+
+}  // namespace spa::pipeline

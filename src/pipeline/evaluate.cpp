@@ -1,0 +1,148 @@
+#include "spa/pipeline/evaluate.h"
+
+#include <chrono>
+
+#include "spa/core/error.h"
+#include "spa/core/json.h"
+#include "spa/core/log.h"
+#include "spa/core/progress.h"
+#include "spa/core/torch_eigen.h"
+#include "spa/data/sampling.h"
+
+namespace spa::pipeline {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+
+std::vector<bool> membership(int64_t V, const std::vector<int>& ids) {
+  std::vector<bool> m(V, false);
+  for (int v : ids) m[v] = true;
+  return m;
+}
+
+const char* kMethods[] = {"avatar", "smplx", "scan-points"};
+const char* kRegions[] = {"all", "hands", "face"};
+
+}  // namespace
+
+EvalReport evaluate_avatar(const CompositeAvatar& avatar, const body::SmplxModel& model,
+                           const data::XHumansSubject& subject, const EvalOptions& options) {
+  SPA_CHECK(options.split == "train" || options.split == "test", "eval: unknown split '{}'; valid: train, test",
+            options.split);
+  const auto& refs_all = options.split == "test" ? subject.test : subject.train;
+  SPA_CHECK(!refs_all.empty(), "eval: subject '{}' has no {} frames", subject.root.string(), options.split);
+  const int64_t n = static_cast<int64_t>(refs_all.size());
+  const int64_t last = options.range.last < 0 ? n : std::min(options.range.last, n);
+  SPA_CHECK(options.range.first < last, "eval: frame range selects nothing ({} frames in the split)", n);
+
+  EvalReport report;
+  report.train_seconds = avatar.components.front().geometry->provenance.train_seconds;
+  const auto hands = membership(model.num_vertices(), model.hand_vertex_ids());
+  const auto face = membership(model.num_vertices(), model.face_vertex_ids());
+  AnimateOptions ao;
+  ao.mesher = options.mesher;
+  Progress progress("eval", last - options.range.first);
+  for (int64_t i = options.range.first; i < last; ++i) {
+    const auto& ref = refs_all[i];
+    const std::string name = ref.take + "/" + ref.frame_id;
+    const data::ScanFrame frame = data::load_frame(ref, model);
+    Mesh gt = frame.scan;
+    gt.normals.resize(0, 3);
+
+    torch::NoGradGuard no_grad;
+    auto t = Clock::now();
+    const Mesh pred = animate_frame(avatar, model, frame.params, ao);
+    const double avatar_s = since(t);
+    t = Clock::now();
+    const auto body_out = model.forward(frame.params);
+    Mesh body_mesh;
+    body_mesh.vertices = to_matx3f(body_out.vertices[0]);
+    body_mesh.faces = to_matx3i(model.faces());
+    const double body_s = since(t);
+
+    std::vector<std::pair<std::string, std::pair<Mesh, double>>> methods;
+    methods.push_back({"avatar", {pred, avatar_s}});
+    if (options.baselines) {
+      methods.push_back({"smplx", {body_mesh, body_s}});
+      t = Clock::now();
+      const int64_t np = options.scan_points > 0 ? options.scan_points : avatar.num_points();
+      const auto samples = data::sample_surface(frame.scan, np, options.metrics.seed + 7);
+      Mesh scan_mesh = mesh::reconstruct_surface(samples.points, samples.normals, options.mesher);
+      methods.push_back({"scan-points", {std::move(scan_mesh), since(t)}});
+    }
+    const eval::SampleMask hand_mask = eval::nearest_vertex_mask(body_mesh.vertices, hands);
+    const eval::SampleMask face_mask = eval::nearest_vertex_mask(body_mesh.vertices, face);
+    for (const auto& [method, mesh_time] : methods) {
+      report.rows.push_back({name, method, "all", eval::compare_meshes(mesh_time.first, gt, options.metrics), mesh_time.second});
+      report.rows.push_back({name, method, "hands", eval::compare_meshes(mesh_time.first, gt, options.metrics, &hand_mask),
+                             mesh_time.second});
+      report.rows.push_back({name, method, "face", eval::compare_meshes(mesh_time.first, gt, options.metrics, &face_mask),
+                             mesh_time.second});
+    }
+    const auto& all = report.rows[report.rows.size() - 3 * methods.size()].metrics;
+    progress.tick(1, fmt::format("{} CD {:.2f} mm NC {:.3f}", name, all.cd_mm, all.nc));
+  }
+  progress.finish();
+  report.markdown = mean_table_markdown(report.rows, report.train_seconds);
+  return report;
+}
+
+std::string mean_table_markdown(const std::vector<EvalRow>& rows, double train_seconds) {
+  std::string md =
+      "| method | CD all (mm) | CD-MAX all (mm) | NC all | IoU all | bbox-IoU all | CD hands (mm) | CD-MAX hands (mm) | "
+      "NC hands | IoU hands | CD face (mm) | NC face | inference (s/frame) |\n"
+      "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+  for (const char* method : kMethods) {
+    std::map<std::string, std::vector<const EvalRow*>> by_region;
+    for (const auto& r : rows)
+      if (r.method == method) by_region[r.region].push_back(&r);
+    if (by_region["all"].empty()) continue;
+    auto mean = [&](const char* region, double eval::SurfaceMetrics::*field) {
+      const auto& v = by_region[region];
+      double s = 0;
+      for (const auto* r : v) s += r->metrics.*field;
+      return v.empty() ? 0.0 : s / v.size();
+    };
+    double secs = 0;
+    for (const auto* r : by_region["all"]) secs += r->seconds;
+    secs /= by_region["all"].size();
+    md += fmt::format("| {} | {:.2f} | {:.2f} | {:.4f} | {:.4f} | {:.4f} | {:.2f} | {:.2f} | {:.4f} | {:.4f} | {:.2f} | {:.4f} | {:.3f} |\n",
+                      method, mean("all", &eval::SurfaceMetrics::cd_mm), mean("all", &eval::SurfaceMetrics::cd_max_mm),
+                      mean("all", &eval::SurfaceMetrics::nc), mean("all", &eval::SurfaceMetrics::iou),
+                      mean("all", &eval::SurfaceMetrics::bbox_iou), mean("hands", &eval::SurfaceMetrics::cd_mm),
+                      mean("hands", &eval::SurfaceMetrics::cd_max_mm), mean("hands", &eval::SurfaceMetrics::nc),
+                      mean("hands", &eval::SurfaceMetrics::iou), mean("face", &eval::SurfaceMetrics::cd_mm),
+                      mean("face", &eval::SurfaceMetrics::nc), secs);
+  }
+  md += fmt::format("\nFrames: {}. Training time of the avatar: {}. IoU is volumetric (dense grid); bbox-IoU is the "
+                    "axis-aligned bounding-box IoU that the authors' code reports as \"IoU\". avatar = ours; smplx = the "
+                    "posed body model alone (lower bar); scan-points = points sampled on the scan, meshed by the same "
+                    "mesher (the mesher's own error).\n",
+                    [&] {
+                      int64_t n = 0;
+                      for (const auto& r : rows) n += r.method == std::string("avatar") && r.region == std::string("all");
+                      return n;
+                    }(),
+                    train_seconds > 0 ? format_duration(train_seconds) : std::string("unknown"));
+  return md;
+}
+
+void write_eval_report(const EvalReport& report, const fs::path& out) {
+  ensure_writable_dir(out);
+  std::string csv = "frame,method,region,cd_mm,cd_max_mm,nc,iou,bbox_iou,seconds\n";
+  Json rows = Json::array();
+  for (const auto& r : report.rows) {
+    const auto& m = r.metrics;
+    csv += fmt::format("{},{},{},{:.4f},{:.4f},{:.5f},{:.5f},{:.5f},{:.4f}\n", r.frame, r.method, r.region, m.cd_mm,
+                       m.cd_max_mm, m.nc, m.iou, m.bbox_iou, r.seconds);
+    rows.push_back({{"frame", r.frame}, {"method", r.method}, {"region", r.region}, {"cd_mm", m.cd_mm},
+                    {"cd_max_mm", m.cd_max_mm}, {"nc", m.nc}, {"iou", m.iou}, {"bbox_iou", m.bbox_iou},
+                    {"seconds", r.seconds}, {"iou_cells", m.iou_cells}});
+  }
+  write_text_atomic(out / "per_frame.csv", csv);
+  write_json_file(out / "metrics.json", Json{{"rows", rows}, {"train_seconds", report.train_seconds}});
+  write_text_atomic(out / "metrics.md", report.markdown);
+}
+
+}  // namespace spa::pipeline

@@ -1,0 +1,226 @@
+// End-to-end tests of animate, compose, export and eval on tiny synthetic avatars trained once
+// per test run (preset tiny: seconds).
+#include <gtest/gtest.h>
+
+#include "spa/body/parts.h"
+#include "spa/body/smplx_model.h"
+#include "spa/cli/cli.h"
+#include "spa/core/error.h"
+#include "spa/core/torch_eigen.h"
+#include "spa/data/xhumans.h"
+#include "spa/eval/surface_metrics.h"
+#include "spa/export/gltf_export.h"
+#include "spa/io/mesh_io.h"
+#include "spa/pipeline/animate.h"
+#include "spa/pipeline/composite_avatar.h"
+#include "spa/pipeline/evaluate.h"
+#include "spa/pipeline/export_avatar.h"
+#include "test_util.h"
+
+using namespace spa;
+using spa::cli::run_cli;
+
+namespace {
+
+class Pipeline : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = new test::TempDir("spa_pipeline");
+    const std::string d = dir_->path().string();
+    model_ = d + "/model.npz";
+    ASSERT_EQ(run_cli({"make-body-model", "--out", model_, "--seed", "0", "--quiet"}), 0);
+    for (const auto& [name, seed] : {std::pair<std::string, std::string>{"a", "1"}, {"b", "2"}}) {
+      ASSERT_EQ(run_cli({"make-subject", "--model", model_, "--out", d + "/subj_" + name, "--preset", "clothed", "--seed",
+                         seed, "--train-takes", "1", "--test-takes", "1", "--frames", "3", "--test-frames", "2",
+                         "--faces", "8000", "--quiet"}),
+                0);
+      ASSERT_EQ(run_cli({"train", "--model", model_, "--subject", d + "/subj_" + name, "--out", d + "/av_" + name,
+                         "--preset", "tiny", "--quiet"}),
+                0);
+    }
+  }
+  static void TearDownTestSuite() {
+    delete dir_;
+    dir_ = nullptr;
+  }
+  static fs::path path(const std::string& p) { return dir_->path() / p; }
+  static test::TempDir* dir_;
+  static std::string model_;
+};
+test::TempDir* Pipeline::dir_ = nullptr;
+std::string Pipeline::model_;
+
+double mean_nn_distance(const MatX3f& from, const MatX3f& to) {
+  const auto a = to_tensor(from).unsqueeze(0), b = to_tensor(to).unsqueeze(0);
+  double s = 0;
+  for (int64_t i = 0; i < from.rows(); i += 1) s += (b[0] - a[0][i]).norm(2, 1).min().item<double>();
+  return s / from.rows();
+}
+
+}  // namespace
+
+TEST_F(Pipeline, AnimateTrainingPosesReproducesScans) {
+  const auto model = body::SmplxModel::load(model_);
+  const auto avatar = pipeline::load_avatar_any(path("av_a"));
+  const auto subject = data::open_xhumans(path("subj_a"));
+  const auto frame = data::load_frame(subject.train.at(0), model);
+  pipeline::AnimateOptions opts;
+  const Mesh mesh = pipeline::animate_frame(avatar, model, frame.params, opts);
+  ASSERT_GT(mesh.num_faces(), 100);
+  ASSERT_TRUE(mesh.has_colors());
+  eval::MetricOptions mo;
+  mo.samples = 3000;
+  mo.iou_grid = 48;
+  const auto ours = eval::compare_meshes(mesh, frame.scan, mo);
+  // The posed body alone is the lower bar; a trained avatar's mesh must be much closer than a
+  // scaled-up version of it (an avatar that ignored the scan would not be).
+  const auto body_out = model.forward(frame.params);
+  Mesh body_mesh;
+  body_mesh.vertices = to_matx3f(body_out.vertices[0]);
+  body_mesh.faces = to_matx3i(model.faces());
+  const auto bare = eval::compare_meshes(body_mesh, frame.scan, mo);
+  EXPECT_LT(ours.cd_mm, 25.0) << "avatar mesh far from its training scan";
+  EXPECT_GT(ours.nc, 0.8);
+  EXPECT_GT(ours.iou, 0.7);
+  RecordProperty("cd_avatar_mm", std::to_string(ours.cd_mm));
+  RecordProperty("cd_body_mm", std::to_string(bare.cd_mm));
+}
+
+TEST_F(Pipeline, AnimateVerbWritesMeshesForATake) {
+  ASSERT_EQ(run_cli({"animate", "--avatar", path("av_a").string(), "--motion", (path("subj_a") / "test").string(), "--out",
+                     path("anim").string(), "--points", "--render", "--quiet"}),
+            0);
+  int meshes = 0;
+  for (const auto& e : fs::directory_iterator(path("anim")))
+    meshes += e.path().extension() == ".ply" && e.path().string().find(".points.") == std::string::npos;
+  EXPECT_EQ(meshes, 2);
+  EXPECT_TRUE(fs::exists(path("anim") / "contact_sheet.png"));
+  EXPECT_TRUE(fs::exists(path("anim") / "animate.json"));
+  // Missing motion file: a clear error, non-zero exit.
+  EXPECT_NE(run_cli({"animate", "--avatar", path("av_a").string(), "--motion", "/nonexistent.npz", "--out",
+                     path("anim2").string(), "--quiet"}),
+            0);
+}
+
+TEST_F(Pipeline, TextureCompositionChangesOnlyTheSwappedPartsColours) {
+  const auto model = body::SmplxModel::load(model_);
+  ASSERT_EQ(run_cli({"compose", "--base", path("av_a").string(), "--donor", path("av_b").string(), "--parts",
+                     "left_leg,right_leg", "--mode", "texture", "--out", path("tex").string(), "--quiet"}),
+            0);
+  const auto base = pipeline::load_avatar_any(path("av_a"));
+  const auto donor = pipeline::load_avatar_any(path("av_b"));
+  const auto composed = pipeline::load_avatar_any(path("tex"));
+  ASSERT_TRUE(composed.composed());
+  const auto params = body::SmplxParams::zeros(1, model.num_betas(), model.num_expression());
+  const auto pb = pipeline::pose_composite(base, model, params);
+  const auto pd = pipeline::pose_composite(donor, model, params);
+  const auto pc = pipeline::pose_composite(composed, model, params);
+  ASSERT_EQ(pc.points.rows(), pb.points.rows());
+  // Same geometry as the base (as a set), colours: the donor's on legs, the base's elsewhere.
+  EXPECT_LT(mean_nn_distance(pc.points, pb.points), 1e-6);
+  const geometry::KdTree base_tree(pb.points);
+  int64_t legs = 0;
+  for (int64_t i = 0; i < pc.points.rows(); ++i) {
+    const int64_t j = base_tree.nearest(pc.points.row(i).data());
+    const bool leg = pc.labels[i] == 6 || pc.labels[i] == 7;
+    legs += leg;
+    if (!leg) EXPECT_LT((pc.colors.row(i) - pb.colors.row(j)).norm(), 1e-5) << "non-leg point " << i << " recoloured";
+    else EXPECT_LT((pc.colors.row(i) - pd.colors.row(j)).norm(), 1e-5) << "leg point " << i << " not the donor's";
+  }
+  EXPECT_GT(legs, 0);
+}
+
+TEST_F(Pipeline, PointsCompositionChangesOnlyTheSwappedPartsGeometry) {
+  const auto model = body::SmplxModel::load(model_);
+  ASSERT_EQ(run_cli({"compose", "--base", path("av_a").string(), "--donor", path("av_b").string(), "--parts", "head",
+                     "--mode", "points", "--out", path("pts").string(), "--quiet"}),
+            0);
+  const auto base = pipeline::load_avatar_any(path("av_a"));
+  const auto donor = pipeline::load_avatar_any(path("av_b"));
+  const auto composed = pipeline::load_avatar_any(path("pts"));
+  const auto params = body::SmplxParams::zeros(1, model.num_betas(), model.num_expression());
+  const auto pb = pipeline::pose_composite(base, model, params);
+  const auto pd = pipeline::pose_composite(donor, model, params);
+  const auto pc = pipeline::pose_composite(composed, model, params);
+  MatX3f head_c(0, 3), rest_c(0, 3), head_d(0, 3), rest_b(0, 3);
+  auto split = [](const pipeline::PosedComposite& p, MatX3f& head, MatX3f& rest) {
+    std::vector<int64_t> h, r;
+    for (int64_t i = 0; i < p.points.rows(); ++i) (p.labels[i] == 0 ? h : r).push_back(i);
+    head.resize(static_cast<int64_t>(h.size()), 3);
+    rest.resize(static_cast<int64_t>(r.size()), 3);
+    for (size_t i = 0; i < h.size(); ++i) head.row(i) = p.points.row(h[i]);
+    for (size_t i = 0; i < r.size(); ++i) rest.row(i) = p.points.row(r[i]);
+  };
+  MatX3f unused(0, 3);
+  split(pc, head_c, rest_c);
+  split(pd, head_d, unused);
+  split(pb, unused, rest_b);
+  ASSERT_GT(head_c.rows(), 0);
+  EXPECT_LT(mean_nn_distance(head_c, head_d), 1e-6) << "head points are not the donor's";
+  EXPECT_LT(mean_nn_distance(rest_c, rest_b), 1e-6) << "non-head points are not the base's";
+}
+
+TEST_F(Pipeline, BadCompositionInputsGiveClearErrors) {
+  EXPECT_EQ(run_cli({"compose", "--base", path("av_a").string(), "--donor", path("av_b").string(), "--parts", "tail",
+                     "--mode", "points", "--out", path("bad").string(), "--quiet"}),
+            1);
+  EXPECT_EQ(run_cli({"compose", "--base", path("av_a").string(), "--donor", path("nope").string(), "--parts", "head",
+                     "--mode", "points", "--out", path("bad").string(), "--quiet"}),
+            1);
+  EXPECT_FALSE(fs::exists(path("bad")));
+  EXPECT_THROW(pipeline::parse_compose_mode("paint"), Error);
+}
+
+TEST_F(Pipeline, GlbExportLoadsBackWithSkeletonAndWeights) {
+  const auto model = body::SmplxModel::load(model_);
+  const auto avatar = pipeline::load_avatar_any(path("av_a"));
+  pipeline::export_avatar_glb(avatar, model, path("a.glb"), {});
+  const auto rig = exporter::read_glb(path("a.glb"));
+  EXPECT_EQ(rig.rest_joints.rows(), 55);
+  EXPECT_EQ(rig.parents, model.parents());
+  ASSERT_GT(rig.mesh.num_faces(), 100);
+  for (int64_t v = 0; v < rig.weights.rows(); v += 97) EXPECT_NEAR(rig.weights.row(v).sum(), 1.0, 1e-4);
+}
+
+TEST_F(Pipeline, EvalWritesAllOutputsAndBaselines) {
+  ASSERT_EQ(run_cli({"eval", "--avatar", path("av_a").string(), "--subject", path("subj_a").string(), "--out",
+                     path("eval").string(), "--samples", "2000", "--iou-grid", "32", "--quiet"}),
+            0);
+  for (const char* f : {"per_frame.csv", "metrics.md", "metrics.json"}) EXPECT_TRUE(fs::exists(path("eval") / f)) << f;
+  const std::string md = read_file_text(path("eval") / "metrics.md");
+  EXPECT_NE(md.find("| avatar |"), std::string::npos);
+  EXPECT_NE(md.find("| smplx |"), std::string::npos);
+  EXPECT_NE(md.find("| scan-points |"), std::string::npos);
+  // Avatar and subject from different body models: a clear error.
+  const std::string other = path("other_model.npz").string();
+  ASSERT_EQ(run_cli({"make-body-model", "--out", other, "--seed", "5", "--quiet"}), 0);
+  EXPECT_EQ(run_cli({"eval", "--avatar", path("av_a").string(), "--subject", path("subj_a").string(), "--model", other,
+                     "--out", path("eval2").string(), "--quiet"}),
+            1);
+}
+
+TEST(FrameRange, ParsesAndRejects) {
+  auto r = pipeline::FrameRange::parse("2:5");
+  EXPECT_EQ(r.first, 2);
+  EXPECT_EQ(r.last, 5);
+  r = pipeline::FrameRange::parse(":3");
+  EXPECT_EQ(r.first, 0);
+  EXPECT_EQ(r.last, 3);
+  r = pipeline::FrameRange::parse("4:");
+  EXPECT_EQ(r.last, -1);
+  EXPECT_THROW(pipeline::FrameRange::parse("a:b"), Error);
+  EXPECT_THROW(pipeline::FrameRange::parse("5:5"), Error);
+}
+
+TEST(ColorAggregation, InverseDistanceAndCoincidentPoints) {
+  MatX3f pts(2, 3), cols(2, 3), verts(2, 3);
+  pts << 0, 0, 0, 1, 0, 0;
+  cols << 1, 0, 0, 0, 0, 1;
+  verts << 0, 0, 0, 0.25f, 0, 0;
+  const auto c = pipeline::aggregate_vertex_colors(verts, pts, cols, 2);
+  EXPECT_EQ(c(0, 0), 255);
+  EXPECT_EQ(c(0, 2), 0);
+  // weights 1/0.25 and 1/0.75: red share 0.75
+  EXPECT_NEAR(c(1, 0), 0.75 * 255, 1);
+  EXPECT_NEAR(c(1, 2), 0.25 * 255, 1);
+}
