@@ -10,8 +10,6 @@ add_library(spa_bench STATIC
 )
 target_include_directories(spa_bench PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(spa_bench PUBLIC spa_core)
-# bench paper drives the verbs (train, make-subject) exactly as a user would: a cycle CMake resolves for static libraries.
-target_link_libraries(spa_bench PRIVATE spa_cli)
 if(SPA_USE_PCH)
   target_precompile_headers(spa_bench REUSE_FROM spa_core)
 endif()

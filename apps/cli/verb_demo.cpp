@@ -1,15 +1,17 @@
-// `spa demo`: the whole pipeline on the embedded synthetic default, through the same verbs a
-// user runs, so the demo exercises exactly the user-facing code. Reuses finished steps unless --fresh.
+// `spa demo`: the main job on the embedded synthetic default, through the same verbs a user runs,
+// so that it exercises exactly the user-facing code. Reuses finished steps unless --fresh.
+// What it covers grows with the pipeline: today the synthetic body model, posed meshes and their
+// renders; training, animation, try-on and evaluation join as those verbs are built (#3, #5, #6, #8).
+#include <array>
 #include <chrono>
 #include <cstdio>
-#include <fstream>
-#include <functional>
 
 #include "spa/cli/cli.h"
 #include "spa/cli/cli_util.h"
 #include "spa/cli/verbs.h"
 #include "spa/core/error.h"
 #include "spa/core/fs.h"
+#include "spa/core/json.h"
 #include "spa/core/log.h"
 #include "spa/core/progress.h"
 
@@ -18,7 +20,7 @@ namespace {
 
 struct DemoStep {
   std::string title;
-  fs::path done_marker;  // the step is skipped when this exists (unless --fresh)
+  fs::path output;  // the step is skipped when this exists (unless --fresh)
   std::vector<std::string> args;
 };
 
@@ -28,97 +30,73 @@ std::string join(const std::vector<std::string>& v) {
   return s;
 }
 
-std::string read_or(const fs::path& p, const std::string& fallback) {
-  std::error_code ec;
-  return fs::exists(p, ec) ? read_file_text(p) : fallback;
+// SMPL-X params in the X-Humans keys (body_pose: joints 1..21, 3 axis-angle values each).
+Json pose_params(const std::vector<std::pair<int, std::array<double, 3>>>& joints) {
+  std::vector<double> body(63, 0.0);
+  for (const auto& [j, r] : joints)
+    for (int k = 0; k < 3; ++k) body[3 * (j - 1) + k] = r[k];
+  return Json{{"global_orient", {0.0, 0.0, 0.0}}, {"body_pose", body}, {"transl", {0.0, 0.0, 0.0}}};
 }
 
 }  // namespace
 
 int verb_demo(const Args& args) {
-  CLI::App app{"Run the whole pipeline on the synthetic default: body model -> two clothed subjects -> "
-               "trained avatar -> animation, composition, renders, evaluation -> report.",
-               "spa demo"};
+  CLI::App app{"The main job on the synthetic default: body model -> posed meshes -> renders -> report.", "spa demo"};
   fs::path out = "demo_out";
-  std::string preset = "demo";
   bool fresh = false;
   CommonOptions common;
   app.add_option("--out", out, "Output folder")->capture_default_str();
-  app.add_option("--preset", preset, "Training preset for the avatars (tiny | demo | cpu | paper)")->capture_default_str();
   app.add_flag("--fresh", fresh, "Redo every step, even those whose outputs exist");
   add_common_options(app, common);
   if (auto rc = parse_args(app, args)) return *rc;
   apply_common_options(common);
   ensure_writable_dir(out);
 
-  const std::string o = out.string();
-  const std::string model = o + "/model/synthetic_smplx.npz";
-  const std::string alice = o + "/subjects/alice", bob = o + "/subjects/bob";
-  const std::string av_alice = o + "/avatars/alice", av_bob = o + "/avatars/bob";
-  const std::string av_tryon = o + "/avatars/alice_wearing_bob";
-  std::vector<std::string> threads;
-  if (common.threads > 0) threads = {"--threads", std::to_string(common.threads)};
-  auto with_threads = [&](std::vector<std::string> a) {
-    a.insert(a.end(), threads.begin(), threads.end());
-    if (common.quiet) a.push_back("--quiet");
-    return a;
+  const std::string o = out.string(), model = o + "/model/synthetic_smplx.npz";
+  // Joint ids (docs/SMPLX.md): 1/2 hips, 4/5 knees, 16/17 shoulders, 18/19 elbows, 22 jaw.
+  const std::vector<std::pair<std::string, Json>> poses = {
+      {"a_pose", pose_params({{16, {0, 0, -1.1}}, {17, {0, 0, 1.1}}})},
+      {"walk", pose_params({{1, {-0.5, 0, 0}}, {2, {0.3, 0, 0}}, {4, {0.6, 0, 0}}, {5, {0.2, 0, 0}},
+                            {16, {0, 0, -1.2}}, {17, {0, 0, 1.2}}, {18, {0, -0.8, 0}}, {19, {0, 0.8, 0}}})},
+      {"squat", pose_params({{1, {-1.3, 0, 0.15}}, {2, {-1.3, 0, -0.15}}, {4, {1.5, 0, 0}}, {5, {1.5, 0, 0}},
+                             {16, {0, -0.9, -0.2}}, {17, {0, 0.9, 0.2}}})},
   };
-
-  const std::vector<DemoStep> steps = {
-      {"synthetic body model", model, {"make-body-model", "--out", model, "--seed", "0"}},
-      {"clothed subject 'alice'", alice + "/gender.txt",
-       {"make-subject", "--model", model, "--out", alice, "--preset", "clothed", "--seed", "1"}},
-      {"clothed subject 'bob' (the try-on donor)", bob + "/gender.txt",
-       {"make-subject", "--model", model, "--out", bob, "--preset", "clothed", "--seed", "2", "--train-takes", "1"}},
-      {"train avatar 'alice'", av_alice + "/avatar.json",
-       with_threads({"train", "--model", model, "--subject", alice, "--out", av_alice, "--preset", preset})},
-      {"train avatar 'bob'", av_bob + "/avatar.json",
-       with_threads({"train", "--model", model, "--subject", bob, "--out", av_bob, "--preset", preset})},
-      {"animate 'alice' on her test take", o + "/animation/alice/DONE",
-       with_threads({"animate", "--avatar", av_alice, "--motion", alice + "/test", "--out", o + "/animation/alice",
-                     "--render"})},
-      {"compose: alice wearing bob's upper body (points + texture)", av_tryon + "/avatar.json",
-       {"compose", "--base", av_alice, "--donor", av_bob, "--parts", "body,left_arm,right_arm", "--mode", "points",
-        "--out", av_tryon}},
-      {"animate the composed avatar", o + "/animation/alice_wearing_bob/DONE",
-       with_threads({"animate", "--avatar", av_tryon, "--motion", alice + "/test", "--out",
-                     o + "/animation/alice_wearing_bob", "--frames", "0:4", "--render"})},
-      {"render the subject and the avatars", o + "/renders/DONE",
-       {"render", "--demo-sheet", o, "--out", o + "/renders"}},
-      {"evaluate 'alice' on the test split", o + "/eval/alice/metrics.md",
-       with_threads({"eval", "--avatar", av_alice, "--subject", alice, "--split", "test", "--out", o + "/eval/alice"})},
-  };
+  std::vector<DemoStep> steps = {{"synthetic SMPL-X-format body model", model,
+                                  {"make-body-model", "--out", model, "--seed", "0"}}};
+  for (const auto& [name, params] : poses) {
+    const std::string p = o + "/poses/" + name + ".json", mesh = o + "/meshes/" + name + ".ply";
+    if (fresh || !fs::exists(p)) write_json_file(p, params);
+    steps.push_back({"pose '" + name + "'", mesh, {"pose", "--model", model, "--params", p, "--out", mesh}});
+    steps.push_back({"render '" + name + "'", o + "/renders/" + name + ".png",
+                     {"render", "--mesh", mesh, "--out", o + "/renders/" + name + ".png", "--turntable", "4",
+                      "--size", "320x480"}});
+  }
 
   const auto start = std::chrono::steady_clock::now();
   for (size_t i = 0; i < steps.size(); ++i) {
     const auto& s = steps[i];
-    std::error_code ec;
-    if (!fresh && fs::exists(s.done_marker, ec)) {
-      log::info("[demo {}/{}] {}: reusing {}", i + 1, steps.size(), s.title, s.done_marker.string());
+    if (!fresh && fs::exists(s.output)) {
+      log::info("[demo {}/{}] {}: reusing {}", i + 1, steps.size(), s.title, s.output.string());
       continue;
     }
     log::info("[demo {}/{}] {}: spa {}", i + 1, steps.size(), s.title, join(s.args));
     const auto t0 = std::chrono::steady_clock::now();
     const int rc = run_cli(s.args);
-    SPA_CHECK(rc == 0, "demo step {} ('{}') failed with exit code {}; command: spa {}", i + 1, s.title, rc,
-              join(s.args));
-    log::info("[demo {}/{}] {} done in {}", i + 1, steps.size(), s.title,
+    SPA_CHECK(rc == 0, "demo step {} ('{}') failed with exit code {}; command: spa {}", i + 1, s.title, rc, join(s.args));
+    log::info("[demo {}/{}] done in {}", i + 1, steps.size(),
               format_duration(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count()));
   }
 
-  // One-page report: pictures and the metric table, with relative links so the folder can move.
-  std::string report = "# spa demo report\n\n";
-  report += "Synthetic body model -> clothed subjects -> trained avatars (preset `" + preset +
-            "`) -> animation, virtual try-on, evaluation. Produced by `spa demo --out " + o + "`.\n\n";
-  report += "## Subject and avatar\n\n![subject](renders/subject.png)\n\n![avatar parts](renders/avatar_labels.png)\n\n";
-  report += "## Animation of a test take\n\n![animation](animation/alice/contact_sheet.png)\n\n";
-  report += "## Virtual try-on (alice wearing bob's upper body)\n\n![try-on](animation/alice_wearing_bob/contact_sheet.png)\n\n";
-  report += "## Training\n\n![loss](avatars/alice/loss.png)\n\n";
-  report += "## Evaluation (test split)\n\n" + read_or(out / "eval/alice/metrics.md", "(no metrics)\n") + "\n";
+  std::string report = "# spa demo report\n\nProduced by `spa demo --out " + o +
+                       "`: the synthetic SMPL-X-format body model (`model/synthetic_smplx.npz`), posed by `spa pose` "
+                       "and rendered by `spa render` (turntables, 4 views).\n\n";
+  for (const auto& [name, params] : poses)
+    report += "## " + name + "\n\n![" + name + "](renders/" + name + ".png)\n\nMesh: `meshes/" + name + ".ply`\n\n";
+  report += "Training, animation, virtual try-on and evaluation join this report as `spa train`, `spa animate`, "
+            "`spa compose` and `spa eval` are built (issues #5, #6, #8).\n";
   write_text_atomic(out / "report.md", report);
-  log::info("demo finished in {}; report: {}",
-            format_duration(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count()),
-            fs::absolute(out / "report.md").string());
+  log::info("demo finished in {}",
+            format_duration(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count()));
   std::printf("%s\n", fs::absolute(out / "report.md").string().c_str());
   return 0;
 }
