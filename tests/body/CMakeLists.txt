@@ -1,1 +1,6 @@
 # Tests of the 'body' area: spa_add_test(test_body file.cpp ...)
+spa_add_test(test_body
+  body_test_model.cpp
+  test_smplx_forward.cpp
+  test_smplx_load.cpp
+)

@@ -1,0 +1,32 @@
+// The 8 semantic body parts of the paper (SMPLX.md "The 8 semantic parts"): part(v) = argmax over
+// parts of the summed LBS weights of that part's joints.
+#pragma once
+#include <array>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "spa/core/types.h"
+
+namespace spa::body {
+
+constexpr int kNumParts = 8;
+constexpr int kNumSmplxJoints = 55;
+
+// "head", "body", "left_arm", "right_arm", "left_hand", "right_hand", "left_leg", "right_leg".
+const char* part_name(int part);
+// Part id 0..7 of SMPL-X joint j (0..54); throws for other j.
+int part_of_joint(int j);
+// "head,left_hand" -> {0, 4}; an unknown name throws listing the valid ones.
+std::vector<int> parse_part_names(const std::string& csv);
+// weights: [V,55] LBS weights -> [V] part ids (ties go to the lower part id).
+std::vector<int> vertex_parts_from_weights(const MatXf& weights);
+// A distinct display colour per part (RGB), for --color-parts and label renders.
+std::array<uint8_t, 3> part_color(int part);
+
+// SMPL-X joint names (SMPLX.md "Joints"), e.g. joint_name(20) = "left_wrist".
+const char* joint_name(int j);
+// The mirror joint (left <-> right; centre joints map to themselves), for symmetry checks.
+int mirror_joint(int j);
+
+}  // namespace spa::body
