@@ -1,1 +1,2 @@
-# Tests of the 'io' area: spa_add_test(test_io file.cpp ...)
+# Tests of the 'io' area: numpy and Python's pickle are the real producers and consumers.
+spa_add_test(test_io test_npy.cpp)

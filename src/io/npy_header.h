@@ -1,0 +1,28 @@
+// Internal to src/io: .npy header and dtype parsing shared by npy.cpp, npz.cpp and pickle.cpp.
+#pragma once
+#include <cstddef>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace spa::io {
+
+struct NpyHeader {
+  std::string descr;
+  bool fortran_order = false;
+  std::vector<int64_t> shape;
+  size_t data_offset = 0;  // first data byte
+};
+
+struct DtypeInfo {
+  bool valid = false;  // a supported numeric dtype, or an object dtype (kind 'O')
+  char kind = '?';     // 'f', 'i', 'u', 'b', 'O'
+  size_t size = 0;     // bytes per element
+  bool swap = false;   // stored in the non-native byte order
+};
+
+DtypeInfo dtype_info(const std::string& descr);
+NpyHeader parse_npy_header(const uint8_t* bytes, size_t size, const std::string& name);
+std::string npy_shape_str(const std::vector<int64_t>& shape);
+
+}  // namespace spa::io
