@@ -190,6 +190,9 @@ NpzMap parse_npz(const uint8_t* bytes, size_t size, const std::string& name, std
 
   NpzMap out;
   std::set<std::string> seen;
+  // Members cannot legitimately inflate to more than DEFLATE's 1032:1 of the whole file (guards
+  // against overlapping members that re-inflate the same data).
+  uint64_t total_budget = static_cast<uint64_t>(size) * 1032 + 64;
   size_t p = static_cast<size_t>(cd_offset);
   const size_t cd_end = static_cast<size_t>(cd_offset + cd_size);
   for (uint64_t i = 0; i < n_entries; ++i) {
@@ -225,6 +228,8 @@ NpzMap parse_npz(const uint8_t* bytes, size_t size, const std::string& name, std
               "{}: truncated zip: member data needs {} bytes at offset {}, file has {} bytes", what, e.comp,
               data_start, size);
     const uint8_t* src = bytes + data_start;
+    SPA_CHECK(e.uncomp <= total_budget, "{}: members inflate to more than the archive can hold (corrupt zip)", what);
+    total_budget -= e.uncomp;
     std::vector<uint8_t> raw;
     if (e.method == 0) {
       SPA_CHECK(e.comp == e.uncomp, "{}: STORED member with compressed size {} != uncompressed size {}", what,
