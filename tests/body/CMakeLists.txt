@@ -1,6 +1,9 @@
 # Tests of the 'body' area: spa_add_test(test_body file.cpp ...)
 spa_add_test(test_body
   body_test_model.cpp
+  test_params_io.cpp
+  test_smplx_files.cpp
   test_smplx_forward.cpp
   test_smplx_load.cpp
+  test_smplx_reference.cpp
 )

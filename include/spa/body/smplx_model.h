@@ -11,11 +11,8 @@
 
 #include "spa/core/fs.h"
 #include "spa/core/mesh.h"
+#include "spa/io/npz.h"
 
-namespace spa::io {
-struct NpyArray;
-using NpzMap = std::map<std::string, NpyArray>;
-}  // namespace spa::io
 
 namespace spa::body {
 

@@ -1,0 +1,55 @@
+// SmplxModel::load: .npz (io::read_npz) and .pkl (io::read_pickle) model files.
+#include <torch/torch.h>
+
+#include <cctype>
+
+#include "spa/body/smplx_model.h"
+#include "spa/core/error.h"
+#include "spa/core/log.h"
+#include "spa/io/npy_torch.h"
+#include "spa/io/npz.h"
+#if __has_include("spa/io/pickle.h")
+#include "spa/io/pickle.h"
+#define SPA_BODY_HAVE_PICKLE 1
+#endif
+
+namespace spa::body {
+
+SmplxModel SmplxModel::from_npz(const io::NpzMap& arrays, const std::string& source) {
+  SmplxArrays tensors;
+  for (const auto& [key, a] : arrays) {
+    if (a.is_object()) continue;  // joint2num, part2num... (pickled dicts) are not needed
+    tensors[key] = io::npy_to_tensor(a);
+  }
+  return from_arrays(tensors, source);
+}
+
+SmplxModel SmplxModel::load(const fs::path& path) {
+  const std::string source = path.string();
+  SPA_CHECK(fs::exists(path), "SMPL-X model file '{}' does not exist", source);
+  std::string ext = path.extension().string();
+  for (auto& c : ext) c = static_cast<char>(std::tolower(c));
+  if (ext == ".npz") {
+    std::vector<std::string> skipped;
+    return from_npz(io::read_npz(path, &skipped), source);
+  }
+  if (ext == ".pkl" || ext == ".pickle") {
+#ifndef SPA_BODY_HAVE_PICKLE
+    SPA_THROW("{}: .pkl model files need the pickle reader (src/io, issue #2), not built yet; convert to .npz", source);
+#else
+    // The pickle reader turns numpy arrays, scipy sparse matrices (J_regressor) and chumpy
+    // arrays into plain arrays; strings and other metadata (bs_style, ...) are skipped.
+    const io::PyValue root = io::read_pickle(path);
+    SPA_CHECK(root.kind() == io::PyValue::Kind::Dict, "{}: expected a pickled dict of model arrays", source);
+    io::NpzMap arrays;
+    for (const auto& key : root.keys()) {
+      const io::PyValue* value = root.get(key);
+      if (value && value->kind() == io::PyValue::Kind::Array) arrays[key] = value->as_array();
+    }
+    return from_npz(arrays, source);
+#endif
+  }
+  SPA_THROW("{}: unknown SMPL-X model file type '{}'; expected .npz or .pkl", source, ext);
+}
+
+}  // namespace spa::body
