@@ -1,6 +1,7 @@
 // spa make-body-model --out FILE.npz [--seed N] [--layout v1.1|v1.0] [--vertices N]
 // Writes the synthetic SMPL-X-format body model (spa/body/synthetic_model.h, docs/SMPLX.md).
 #include <chrono>
+#include <cstdio>
 
 #include "spa/body/synthetic_model.h"
 #include "spa/cli/cli_util.h"

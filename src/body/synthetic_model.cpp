@@ -3,6 +3,7 @@
 #include "spa/body/synthetic_model.h"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 
 #include "spa/core/error.h"
@@ -24,11 +25,18 @@ SyntheticBody build_synthetic_body(const SyntheticModelOptions& options) {
             "make_synthetic_model: layout '{}' unknown, expected v1.1 or v1.0", options.layout);
   SPA_CHECK(options.target_vertices >= 1500 && options.target_vertices <= 200000,
             "make_synthetic_model: target_vertices {} out of range [1500, 200000]", options.target_vertices);
+  auto t0 = std::chrono::steady_clock::now();
+  auto stage = [&t0](const char* what) {
+    auto t1 = std::chrono::steady_clock::now();
+    log::debug("synthetic body model: {} {:.2f} s", what, std::chrono::duration<double>(t1 - t0).count());
+    t0 = t1;
+  };
   const BodyDesign d = make_design();
   // Density: s = 1 gives about 10k vertices; the grid is refined with it (fingers need ~3 mm).
   const double s0 = std::sqrt(10000.0 / double(options.target_vertices));
   const double h = 0.0032 * std::clamp(s0, 0.6, 1.35);
   HalfMesh half = march_half(d, h);
+  stage("marching tetrahedra");
   double A = 0;
   for (const auto& f : half.F) {
     Vec3 c = (half.V[f[0]] + half.V[f[1]] + half.V[f[2]]) / 3;
@@ -41,6 +49,7 @@ SyntheticBody build_synthetic_body(const SyntheticModelOptions& options) {
   const double s = std::sqrt(A / (kRemeshDensity * half_target));
   remesh_half(d, half, s);
   FullMesh m = mirror_and_close(d, half, eye_level);
+  stage("remesh");
 
   SyntheticBody out;
   const int V = int(m.V.size()), F = int(m.F.size());
@@ -49,16 +58,20 @@ SyntheticBody build_synthetic_body(const SyntheticModelOptions& options) {
   for (int v = 0; v < V; ++v)
     if (m.eyeball[v] >= 0) out.eyeball_vertices.push_back(v);
   out.weights = skinning_weights(d, m);
+  stage("weights");
   std::array<Vec3, kJoints> joints;
   out.j_regressor = joint_regressor(d, m, out.weights, joints);
+  stage("regressor");
   out.num_betas = options.layout == "v1.1" ? 300 : 10;
   out.num_expression = options.layout == "v1.1" ? 100 : 10;
   out.shapedirs = shape_directions(d, m, joints, out.weights, out.num_betas, out.num_expression, options.seed,
                                    out.face_vertices);
   out.posedirs = pose_directions(d, m, joints, out.weights, options.seed);
+  stage("shape and pose directions");
   hand_pca(joints, options.seed, out.hands_components_l, out.hands_components_r, out.hands_mean_l, out.hands_mean_r);
   std::vector<Vec3> bary, dyn_bary;
   face_landmarks(d, m, out.lmk_faces_idx, bary, out.dynamic_lmk_faces_idx, dyn_bary);
+  stage("hands and landmarks");
   out.lmk_bary_coords.resize(51, 3);
   for (int i = 0; i < 51; ++i) out.lmk_bary_coords.row(i) = bary[i].transpose();
   out.dynamic_lmk_bary_coords.resize(dyn_bary.size(), 3);

@@ -170,8 +170,9 @@ struct Remesher {
   }
 
   // Collapses u into v at position p if the result stays manifold and unfolded.
+  std::vector<int> edge_faces, nu, nv, opp, common;
   bool try_collapse(int u, int v, const Vec3& p, double max_len) {
-    std::vector<int> edge_faces, nu, nv, opp;
+    edge_faces.clear(), opp.clear(), common.clear();
     for (int f : vf[u])
       for (int k = 0; k < 3; ++k)
         if (F[f][k] == v) edge_faces.push_back(f);
@@ -182,16 +183,12 @@ struct Remesher {
         if (F[f][k] != u && F[f][k] != v) opp.push_back(F[f][k]);
     neighbours(u, nu);
     neighbours(v, nv);
-    std::vector<int> common;
     std::set_intersection(nu.begin(), nu.end(), nv.begin(), nv.end(), std::back_inserter(common));
     std::sort(opp.begin(), opp.end());
     if (common != opp) return false;
     // Each opposite vertex must keep at least 3 neighbours.
-    for (int o : opp) {
-      std::vector<int> no;
-      neighbours(o, no);
-      if (no.size() <= 3) return false;
-    }
+    for (int o : opp)
+      if (vf[o].size() <= (plane[o] ? 2u : 3u)) return false;
     for (int w : nu)
       if (w != v && (P[w] - p).norm() > max_len) return false;
     for (int w : nv)
