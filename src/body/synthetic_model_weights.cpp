@@ -176,13 +176,17 @@ Eigen::MatrixXd joint_regressor(const BodyDesign& d, const FullMesh& m, const Ei
       // Vertices of this limb (weights on the joint, its parent or children) near the joint.
       std::vector<double> dist(V, 1e9);
       double nearest = 1e9;
-      for (int v = 0; v < V; ++v) {
-        if (m.eyeball[v] >= 0) continue;
-        double lw = W(v, j) + (parents[j] >= 0 ? W(v, parents[j]) : 0);
-        for (int c : children[j]) lw += W(v, c);
-        if (lw < 0.2) continue;
-        dist[v] = (m.V[v] - J).norm();
-        nearest = std::min(nearest, dist[v]);
+      // Coarse meshes have few vertices on a fingertip: relax the limb threshold if needed.
+      for (double threshold : {0.2, 0.05, 1e-9}) {
+        for (int v = 0; v < V; ++v) {
+          if (m.eyeball[v] >= 0) continue;
+          double lw = W(v, j) + (parents[j] >= 0 ? W(v, parents[j]) : 0);
+          for (int c : children[j]) lw += W(v, c);
+          if (lw < threshold) continue;
+          dist[v] = (m.V[v] - J).norm();
+          nearest = std::min(nearest, dist[v]);
+        }
+        if (nearest < 1) break;
       }
       SPA_CHECK(nearest < 1, "synthetic model: joint {} has no vertices of its limb", j);
       bool ok = false;

@@ -355,7 +355,7 @@ print('ok', V, f.shape[0])
 
 TEST(SyntheticModel, DeterministicAndLayouts) {
   SyntheticModelOptions o;
-  o.target_vertices = 1500;
+  o.target_vertices = 2000;
   o.layout = "v1.0";
   o.seed = 7;
   auto a = build_synthetic_body(o), b = build_synthetic_body(o);
