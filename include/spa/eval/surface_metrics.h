@@ -29,7 +29,8 @@ struct SurfaceMetrics {
   int64_t iou_cells = 0;                             // cells of the dense IoU grid (iou_grid^3), whatever the mask
 };
 
-// A region of space, e.g. "nearest posed SMPL-X vertex is a hand vertex".
+// A region of space, e.g. "nearest posed SMPL-X vertex is a hand vertex". compare_meshes calls it
+// from several threads at once, so it must be safe to call concurrently (nearest_vertex_mask is).
 using SampleMask = std::function<bool(const Eigen::Vector3f&)>;
 
 // Points whose nearest vertex of `vertices` [V,3] (e.g. the frame's posed SMPL-X body) has
