@@ -4,4 +4,9 @@ target_sources(spa_core PRIVATE
   npy.cpp
   npz.cpp
   npy_torch.cpp
+  pickle.cpp
+  ply.cpp
+  obj.cpp
+  image_io.cpp
+  mesh_io.cpp
 )
