@@ -1,1 +1,2 @@
-# Tests of the 'avatar' area: spa_add_test(test_avatar file.cpp ...)
+# Tests of the avatar area.
+spa_add_test(test_avatar test_avatar.cpp)

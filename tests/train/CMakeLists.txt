@@ -1,1 +1,2 @@
-# Tests of the 'train' area: spa_add_test(test_train file.cpp ...)
+# Tests of the train area.
+spa_add_test(test_train test_train.cpp)

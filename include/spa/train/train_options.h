@@ -1,0 +1,86 @@
+// Training configuration (METHOD.md sections 4-7): presets tiny | demo | cpu | paper, a JSON
+// form of every field, and merge-patch inheritance (preset, then a user file, then flags).
+// The resolved config is written next to every avatar so that a run can be reproduced.
+#pragma once
+#include <array>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "spa/core/json.h"
+
+namespace spa::train {
+
+// Loss weights and switches (METHOD.md section 4). Every term can be switched off to reproduce
+// the ablation of the paper's Table 3 (w/o chamfer, EMD, normal, reg).
+struct LossOptions {
+  bool chamfer = true, emd = true, normal = true, lbs_reg = true, offset_reg = true;
+  // "ref": per-scan-region weights of the authors' code (default); "paper": the uniform weights
+  // of the paper (5000 / 5000 / 1 / 100).
+  std::string mode = "ref";
+  // paper mode
+  double w_chamfer = 5000, w_emd = 5000, w_normal = 1, w_reg = 100;
+  // ref mode, per region: body, face, left hand, right hand, eyes + mouth (data/regions.h)
+  std::array<double, 5> region_chamfer{1e4, 2e4, 2e4, 2e4, 4e4};  // chamfer and EMD
+  std::array<double, 5> region_normal{2, 4, 4, 4, 8};
+  double ref_lbs_reg = 100, ref_offset_reg = 10;
+  // (ref) squared distances in the EMD term; false: eq. (10) as printed (Euclidean).
+  bool emd_squared = true;
+};
+
+struct TrainOptions {
+  std::string preset = "cpu";
+  uint64_t seed = 0;
+  int template_frame = 0;  // index into the train frames (ref: the first)
+
+  // Geometry (sections 4-5).
+  int64_t points = 8192;        // N points sampled per frame and step (template and target scan)
+  int64_t batch = 2;            // frames per step
+  int64_t stage0_steps = 300;   // LBSNet pre-training toward the model's weights
+  double stage0_lr = 1e-3;
+  int64_t stage1_steps = 100;   // staged start: LBSNet at undeformed points, detached skinning
+  int64_t geometry_steps = 2000;  // total geometry steps (stage 1 included) ...
+  double geometry_epochs = 0;   // ... or, when > 0, epochs of the train frames (paper: 100)
+  double lr_delta = 5e-4, lr_lbs = 1e-4;
+  LossOptions loss;
+  Json delta_net = Json::object();  // patch over nn::DeltaNetOptions (JSON keys of nn)
+  Json lbs_net = Json::object();    // patch over nn::LbsNetOptions
+  Json color = Json::object();      // patch over nn::ColorAutoencoderOptions
+  Json emd = Json::object();        // patch over geometry::EmdOptions
+
+  // Semantic transfer (section 6).
+  int64_t semantic_points = 8192;  // the avatar's N
+  int64_t semantic_steps = 50;
+  double semantic_lr = 1e-3;
+  double semantic_chamfer = 2000, semantic_emd = 2000, semantic_start = 1;
+  uint64_t semantic_seed = 0;      // fixed, so every subject gets the same (face, barycentric) pairs
+  int64_t attribute_samples = 200000;  // dense scan samples for normals / colours of the points
+
+  // Appearance (section 7).
+  std::string color_autoencoder;    // optional: avatar folder whose colour decoder + encoder to reuse
+  int64_t ae_steps = 500;           // autoencoder steps on the subject's scan colours
+  int64_t ae_batch = 8192;
+  double ae_lr = 1e-3, ae_latent_l2 = 1e-3;
+  int64_t appearance_steps = 300;   // feature steps ...
+  double appearance_epochs = 0;     // ... or, when > 0, epochs of the train frames (paper: 20)
+  int64_t appearance_points = 8192; // scan points per frame and step
+  int knn = 4;
+  double lr_features = 1e-3, w_color = 10;
+
+  // Run control.
+  int64_t checkpoint_every = 100;   // steps (any stage); 0 = only at stage ends
+  int64_t stop_after = -1;          // stop (as if killed) after this many steps in total (tests)
+  int max_train_frames = 0;         // 0 = all
+
+  Json to_json() const;
+  // Fields absent from j keep their current values; unknown keys are an error naming them.
+  void apply_json(const Json& j, const std::string& what);
+  // A preset by name: tiny | demo | cpu | paper; unknown names list the valid ones.
+  static TrainOptions preset_options(const std::string& name);
+  static std::vector<std::string> preset_names();
+  // The preset (flag if non-empty, else the config's "preset", else "cpu"), then the config
+  // file's keys on top (merge-patch order: preset < file < command-line flags set by the caller).
+  static TrainOptions resolve(const std::string& preset_flag, const Json& config, const std::string& what);
+};
+
+}  // namespace spa::train

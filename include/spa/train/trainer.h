@@ -1,0 +1,42 @@
+// Training an avatar end to end from a subject folder (METHOD.md sections 2-7):
+//   stage 0     LBSNet pre-training toward the body model's skinning weights
+//   geometry    DeltaNet + LBSNet against each frame's scan (Chamfer, EMD, normal, regularisers),
+//               with the (ref) staged start for the first stage1_steps steps
+//   semantic    fixed (face, barycentric) samples of the body model fitted onto the template scan
+//   autoencoder colour autoencoder on the subject's scan colours
+//   appearance  per-point features through the frozen decoder, K-NN inverse-distance aggregation
+// Output folder: the avatar (avatar.json + avatar.npz, avatar/avatar.h), train_config.json (the
+// resolved config), train_log.csv (loss terms per step), loss_curve.png, and while training
+// checkpoint.pt (atomic, every checkpoint_every steps; removed when the avatar is written).
+#pragma once
+#include <torch/torch.h>
+
+#include <string>
+
+#include "spa/avatar/avatar.h"
+#include "spa/body/smplx_model.h"
+#include "spa/core/fs.h"
+#include "spa/train/train_options.h"
+
+namespace spa::train {
+
+struct TrainRequest {
+  fs::path subject;      // X-Humans-layout subject folder
+  fs::path out;          // output folder (the avatar is written here)
+  fs::path model_path;   // recorded in the config (the model itself is passed in)
+  bool resume = false;   // continue from out/checkpoint.pt
+};
+
+struct TrainResult {
+  bool completed = false;       // false when stopped by TrainOptions::stop_after
+  int64_t steps_done = 0;       // over all stages
+  int64_t steps_total = 0;
+  double seconds = 0;           // training time over all runs (resumes included)
+  avatar::Avatar avatar;        // set when completed
+};
+
+// Validates the inputs first (train frames exist, params match the model, scans are finite, the
+// output is writable), then trains. Throws spa::Error with an actionable message on bad input.
+TrainResult train_avatar(const body::SmplxModel& model, const TrainRequest& request, const TrainOptions& options);
+
+}  // namespace spa::train

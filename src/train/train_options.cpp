@@ -1,0 +1,173 @@
+#include "spa/train/train_options.h"
+
+#include <fmt/ranges.h>
+
+#include <set>
+
+#include "spa/core/error.h"
+
+namespace spa::train {
+
+// One list of (key, member) drives both directions, so JSON and struct cannot drift apart.
+#define SPA_TRAIN_FIELDS(X)                                                                       \
+  X(preset) X(seed) X(template_frame) X(points) X(batch) X(stage0_steps) X(stage0_lr)              \
+  X(stage1_steps) X(geometry_steps) X(geometry_epochs) X(lr_delta) X(lr_lbs) X(delta_net)          \
+  X(lbs_net) X(color) X(emd) X(semantic_points) X(semantic_steps) X(semantic_lr)                   \
+  X(semantic_chamfer) X(semantic_emd) X(semantic_start) X(semantic_seed) X(attribute_samples)      \
+  X(color_autoencoder) X(ae_steps) X(ae_batch) X(ae_lr) X(ae_latent_l2) X(appearance_steps)        \
+  X(appearance_epochs) X(appearance_points) X(knn) X(lr_features) X(w_color) X(checkpoint_every)   \
+  X(stop_after) X(max_train_frames)
+
+#define SPA_LOSS_FIELDS(X)                                                                        \
+  X(chamfer) X(emd) X(normal) X(lbs_reg) X(offset_reg) X(mode) X(w_chamfer) X(w_emd) X(w_normal)  \
+  X(w_reg) X(region_chamfer) X(region_normal) X(ref_lbs_reg) X(ref_offset_reg) X(emd_squared)
+
+namespace {
+
+template <class T>
+void read_into(const Json& j, const std::string& key, T& dst, const std::string& what) {
+  try {
+    if constexpr (std::is_same_v<T, Json>) {
+      SPA_CHECK(j.at(key).is_object(), "{}: '{}' must be an object", what, key);
+      dst = merge_patch(dst, j.at(key));
+    } else {
+      dst = j.at(key).get<T>();
+    }
+  } catch (const nlohmann::json::exception& e) {
+    SPA_THROW("{}: key '{}' has the wrong type ({}): {}", what, key, j.at(key).type_name(), e.what());
+  }
+}
+
+}  // namespace
+
+Json TrainOptions::to_json() const {
+  Json j, l;
+#define X(f) j[#f] = f;
+  SPA_TRAIN_FIELDS(X)
+#undef X
+#define X(f) l[#f] = loss.f;
+  SPA_LOSS_FIELDS(X)
+#undef X
+  j["loss"] = l;
+  return j;
+}
+
+void TrainOptions::apply_json(const Json& j, const std::string& what) {
+  SPA_CHECK(j.is_object(), "{}: a training config must be a JSON object", what);
+  std::set<std::string> known{"loss"};
+#define X(f) known.insert(#f);
+  SPA_TRAIN_FIELDS(X)
+#undef X
+  for (const auto& [k, v] : j.items())
+    SPA_CHECK(known.count(k), "{}: unknown config key '{}' (valid keys: {})", what, k, fmt::join(known, ", "));
+  // "preset" is only recorded here: the caller picks the preset first (TrainOptions::resolve).
+#define X(f) \
+  if (j.contains(#f)) read_into(j, #f, f, what);
+  SPA_TRAIN_FIELDS(X)
+#undef X
+  if (j.contains("loss")) {
+    const Json& l = j.at("loss");
+    SPA_CHECK(l.is_object(), "{}: 'loss' must be an object", what);
+    std::set<std::string> lk;
+#define X(f) lk.insert(#f);
+    SPA_LOSS_FIELDS(X)
+#undef X
+    for (const auto& [k, v] : l.items())
+      SPA_CHECK(lk.count(k), "{}: unknown key 'loss.{}' (valid keys: {})", what, k, fmt::join(lk, ", "));
+#define X(f) \
+  if (l.contains(#f)) read_into(l, #f, loss.f, what + " [loss]");
+    SPA_LOSS_FIELDS(X)
+#undef X
+  }
+  SPA_CHECK(loss.mode == "ref" || loss.mode == "paper", "{}: loss.mode is '{}', expected 'ref' or 'paper'", what,
+            loss.mode);
+  SPA_CHECK(points > 0 && batch > 0 && semantic_points > 0 && knn > 0,
+            "{}: points ({}), batch ({}), semantic_points ({}) and knn ({}) must be positive", what, points, batch,
+            semantic_points, knn);
+  SPA_CHECK(stage0_steps >= 0 && geometry_steps >= 0 && semantic_steps >= 0 && ae_steps >= 0 &&
+                appearance_steps >= 0 && stage1_steps >= 0,
+            "{}: step counts must not be negative", what);
+}
+
+TrainOptions TrainOptions::resolve(const std::string& preset_flag, const Json& config, const std::string& what) {
+  std::string name = preset_flag;
+  if (name.empty()) name = json_get<std::string>(config, "preset", "cpu");
+  TrainOptions o = preset_options(name);
+  if (config.is_object() && !config.empty()) {
+    Json c = config;
+    c["preset"] = name;
+    o.apply_json(c, what);
+  }
+  return o;
+}
+
+std::vector<std::string> TrainOptions::preset_names() { return {"tiny", "demo", "cpu", "paper"}; }
+
+TrainOptions TrainOptions::preset_options(const std::string& name) {
+  TrainOptions o;
+  o.preset = name;
+  if (name == "paper") {
+    // The authors' numbers (paper section 3.5, (ref) code): full network sizes from nn's defaults.
+    o.points = 51200;
+    o.batch = 8;
+    o.stage0_steps = 2000;
+    o.stage1_steps = 100;
+    o.geometry_epochs = 100;
+    o.semantic_points = 51200;
+    o.ae_steps = 5000;
+    o.appearance_epochs = 20;
+    o.appearance_points = 51200;
+    o.checkpoint_every = 200;
+  } else if (name == "cpu") {
+    // Chosen by measurement on 2 cores (docs/BENCHMARKS.md, "training presets").
+    o.points = 8192;
+    o.batch = 2;
+    o.stage0_steps = 300;
+    o.stage1_steps = 100;
+    o.geometry_steps = 1500;
+    o.delta_net = Json{{"width", 256}};
+    o.semantic_points = 16384;
+    o.ae_steps = 500;
+    o.appearance_steps = 300;
+    o.appearance_points = 8192;
+    o.checkpoint_every = 100;
+  } else if (name == "demo") {
+    o.points = 4096;
+    o.batch = 2;
+    o.stage0_steps = 200;
+    o.stage1_steps = 50;
+    o.geometry_steps = 500;
+    o.delta_net = Json{{"width", 128}, {"depth", 6}};
+    o.semantic_points = 8192;
+    o.ae_steps = 300;
+    o.appearance_steps = 150;
+    o.appearance_points = 4096;
+    o.checkpoint_every = 100;
+  } else if (name == "tiny") {
+    // Seconds, for tests: small networks, few points, few steps.
+    o.points = 512;
+    o.batch = 2;
+    o.stage0_steps = 60;
+    o.stage1_steps = 10;
+    o.geometry_steps = 80;
+    o.lr_delta = 2e-3;
+    o.lr_lbs = 1e-3;
+    o.delta_net = Json{{"width", 64}, {"depth", 4}};
+    o.lbs_net = Json{{"width", 32}, {"depth", 3}};
+    o.color = Json{{"width", 32}};
+    o.semantic_points = 1024;
+    o.semantic_steps = 30;
+    o.attribute_samples = 20000;
+    o.ae_steps = 100;
+    o.ae_batch = 1024;
+    o.appearance_steps = 40;
+    o.appearance_points = 1024;
+    o.lr_features = 1e-2;
+    o.checkpoint_every = 25;
+  } else {
+    SPA_THROW("unknown training preset '{}' (valid presets: {})", name, fmt::join(preset_names(), ", "));
+  }
+  return o;
+}
+
+}  // namespace spa::train

@@ -1,0 +1,729 @@
+#include "spa/train/trainer.h"
+
+#include <algorithm>
+#include <cmath>
+#include <chrono>
+#include <numeric>
+#include <optional>
+#include <random>
+
+#include "spa/nn/module_io.h"
+#include "spa/avatar/pose_avatar.h"
+#include "spa/avatar/semantic_samples.h"
+#include "spa/avatar/skinning.h"
+#include "spa/core/error.h"
+#include "spa/core/log.h"
+#include "spa/core/progress.h"
+#include "spa/core/torch_eigen.h"
+#include "spa/data/regions.h"
+#include "spa/data/sampling.h"
+#include "spa/data/xhumans.h"
+#include "spa/geometry/emd.h"
+#include "spa/geometry/knn.h"
+#include "spa/io/npy_torch.h"
+#include "spa/io/npz.h"
+#include "spa/losses/chamfer.h"
+#include "spa/train/checkpoint.h"
+#include "spa/train/loss_log.h"
+
+namespace spa::train {
+namespace {
+
+using avatar::Avatar;
+
+// Deterministic per-step seeds: every random choice is a function of (seed, stage, step, item),
+// so a resumed run draws exactly what the uninterrupted run would have drawn.
+uint64_t mix(uint64_t a, uint64_t b) {
+  uint64_t z = a + 0x9e3779b97f4a7c15ull * (b + 1);
+  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
+  z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
+  return z ^ (z >> 31);
+}
+uint64_t seed_of(uint64_t seed, int stage, int64_t step, int64_t item = 0) {
+  return mix(mix(mix(seed, static_cast<uint64_t>(stage)), static_cast<uint64_t>(step)), static_cast<uint64_t>(item));
+}
+
+enum Stage { kStage0 = 0, kGeometry = 1, kSemantic = 2, kAutoencoder = 3, kAppearance = 4, kNumStages = 5 };
+const char* stage_name(int s) {
+  static const char* names[] = {"stage0", "geometry", "semantic", "autoencoder", "appearance"};
+  return names[s];
+}
+
+// One training frame, prepared once: the scan with translation removed (pose space), DeltaNet's
+// condition, the bones from template to this pose, and the posed body for region labels.
+struct FrameData {
+  std::string name;
+  Mesh scan;             // pose space (transl subtracted)
+  torch::Tensor cond;    // [C]
+  torch::Tensor bones;   // [J,4,4] A_target A_template^-1
+  MatX3f smplx;          // [V,3] posed body model (transl removed) for region labels
+};
+
+torch::Tensor to_t(const MatX3f& m) { return to_tensor(m); }
+
+// Frame order: epoch-wise permutations, so every frame is seen once per epoch (paper: epochs).
+std::vector<int> batch_frames(uint64_t seed, int stage, int64_t step, int64_t batch, int num_frames) {
+  std::vector<int> out;
+  for (int64_t b = 0; b < batch; ++b) {
+    const int64_t k = step * batch + b;
+    const int64_t epoch = k / num_frames;
+    std::vector<int> perm(num_frames);
+    std::iota(perm.begin(), perm.end(), 0);
+    std::mt19937_64 rng(seed_of(seed, 100 + stage, epoch));
+    for (int i = num_frames - 1; i > 0; --i) std::swap(perm[i], perm[rng() % static_cast<uint64_t>(i + 1)]);
+    out.push_back(perm[k % num_frames]);
+  }
+  return out;
+}
+
+// EMD solver settings from the config's "emd" object (geometry/emd.h; default: our auction).
+geometry::EmdOptions emd_options(const Json& j) {
+  geometry::EmdOptions o;
+  for (const auto& [k, v] : j.items())
+    SPA_CHECK(k == "method" || k == "cost" || k == "eps_start" || k == "eps_final" || k == "eps_factor" ||
+                  k == "candidates" || k == "max_bids_per_point" || k == "msn_eps" || k == "msn_iterations",
+              "config key 'emd.{}' is unknown (valid: method, cost, eps_start, eps_final, eps_factor, candidates, "
+              "max_bids_per_point, msn_eps, msn_iterations)", k);
+  o.method = json_get(j, "method", o.method);
+  o.cost = json_get(j, "cost", o.cost);
+  o.eps_start = json_get(j, "eps_start", o.eps_start);
+  o.eps_final = json_get(j, "eps_final", o.eps_final);
+  o.eps_factor = json_get(j, "eps_factor", o.eps_factor);
+  o.candidates = json_get(j, "candidates", o.candidates);
+  o.max_bids_per_point = json_get(j, "max_bids_per_point", o.max_bids_per_point);
+  o.msn_eps = json_get(j, "msn_eps", o.msn_eps);
+  o.msn_iterations = json_get(j, "msn_iterations", o.msn_iterations);
+  return o;
+}
+
+struct ScanBatch {
+  torch::Tensor points, normals, colors;  // [B,M,3]
+  torch::Tensor regions;                  // [B,M] int64
+};
+
+class Trainer {
+ public:
+  Trainer(const body::SmplxModel& model, const TrainRequest& req, const TrainOptions& o)
+      : model_(model), req_(req), o_(o) {}
+
+  TrainResult run();
+
+ private:
+  void prepare();
+  void build_networks();
+  int64_t stage_steps(int stage) const;
+  // Step bodies return the loss terms to log.
+  LossRow step_stage0(torch::optim::Optimizer& opt);
+  LossRow step_geometry(torch::optim::Optimizer& opt, int64_t step);
+  LossRow step_semantic(torch::optim::Optimizer& opt, int64_t step);
+  LossRow step_autoencoder(torch::optim::Optimizer& opt, int64_t step);
+  LossRow step_appearance(torch::optim::Optimizer& opt, int64_t step);
+  void begin_stage(int stage);  // state a stage needs before its first step
+  void end_stage(int stage);    // results a stage leaves for the next
+  std::unique_ptr<torch::optim::Optimizer> make_optimizer(int stage);
+  ScanBatch sample_scans(const std::vector<int>& frames, int64_t m, uint64_t seed, bool regions);
+  torch::Tensor lbs_reg_loss();
+  CheckpointState snapshot(int stage, int64_t step, torch::optim::Optimizer* opt);
+  std::map<std::string, torch::nn::Module*> modules() {
+    return {{"delta_net", delta_.get()}, {"lbs_net", lbs_.get()}, {"encoder", encoder_.get()},
+            {"decoder", decoder_.get()}};
+  }
+  void restore(const CheckpointState& s);
+  Avatar make_avatar() const;
+
+  const body::SmplxModel& model_;
+  TrainRequest req_;
+  TrainOptions o_;
+  std::string subject_desc_;
+
+  // data
+  std::vector<FrameData> frames_;
+  Mesh template_scan_;          // template space
+  torch::Tensor template_params_body_pose_;  // [63]
+  torch::Tensor A_template_;    // [J,4,4]
+  torch::Tensor mean_betas_;    // [nb]
+  torch::Tensor template_expr_; // [ne]
+  torch::Tensor smplx_template_;  // [V,3] body model in the template pose (template space)
+  torch::Tensor smplx_weights_;   // [V,J]
+  std::vector<int> vertex_regions_;
+  std::array<float, 5> region_w_{}, region_n_{};
+
+  // networks and learned state
+  nn::DeltaNetOptions delta_opts_;
+  nn::LbsNetOptions lbs_opts_;
+  nn::ColorAutoencoderOptions color_opts_;
+  geometry::EmdOptions emd_opts_;
+  nn::DeltaNet delta_{nullptr};
+  nn::LbsNet lbs_{nullptr};
+  nn::ColorEncoder encoder_{nullptr};
+  nn::ColorDecoder decoder_{nullptr};
+  avatar::SemanticSamples semantic_;  // face ids, barycentrics, labels, start positions
+  torch::Tensor sem_points_;          // [N,3] learnable during the semantic stage
+  torch::Tensor sem_normals_, sem_colors_;  // [N,3]
+  torch::Tensor features_;            // [N,C] learnable during the appearance stage
+  torch::Tensor posed_cache_;         // [F,N,3] semantic points posed to every train frame
+  torch::Tensor color_pool_;          // [P,3] scan colours for the autoencoder
+
+  LossLog log_;
+  double seconds_before_ = 0;  // training time of earlier runs (resume)
+};
+
+int64_t Trainer::stage_steps(int stage) const {
+  const double F = static_cast<double>(frames_.size());
+  switch (stage) {
+    case kStage0: return o_.stage0_steps;
+    case kGeometry:
+      return o_.geometry_epochs > 0
+                 ? static_cast<int64_t>(std::ceil(o_.geometry_epochs * F / static_cast<double>(o_.batch)))
+                 : o_.geometry_steps;
+    case kSemantic: return o_.semantic_steps;
+    case kAutoencoder: return o_.color_autoencoder.empty() ? o_.ae_steps : 0;  // pretrained: skipped
+    case kAppearance:
+      return o_.appearance_epochs > 0
+                 ? static_cast<int64_t>(std::ceil(o_.appearance_epochs * F / static_cast<double>(o_.batch)))
+                 : o_.appearance_steps;
+  }
+  return 0;
+}
+
+void Trainer::prepare() {
+  const auto subject = data::open_xhumans(req_.subject);
+  SPA_CHECK(!subject.train.empty(), "subject '{}' has no training frames (expected train/<take>/ folders with "
+            "meshes and SMPLX fits)", req_.subject.string());
+  SPA_CHECK(static_cast<int64_t>(subject.mean_betas.size()) >= model_.num_betas(),
+            "subject '{}': mean_shape_smplx.npy has {} betas, the body model '{}' uses {}: the subject and "
+            "the model do not match", req_.subject.string(), subject.mean_betas.size(), model_.source(),
+            model_.num_betas());
+  mean_betas_ = torch::from_blob(const_cast<float*>(subject.mean_betas.data()),
+                                 {static_cast<int64_t>(subject.mean_betas.size())}, torch::kFloat32)
+                    .slice(0, 0, model_.num_betas())
+                    .clone();
+  std::vector<data::FrameRef> refs = subject.train;
+  if (o_.max_train_frames > 0 && static_cast<int>(refs.size()) > o_.max_train_frames) refs.resize(o_.max_train_frames);
+  SPA_CHECK(o_.template_frame >= 0 && o_.template_frame < static_cast<int>(refs.size()),
+            "template_frame {} is out of range: the subject has {} training frames", o_.template_frame, refs.size());
+
+  // Load every frame now: a bad scan or fit stops the run before any training time is spent.
+  std::vector<data::ScanFrame> loaded;
+  {
+    Progress prog("load frames", static_cast<int64_t>(refs.size()));
+    for (const auto& r : refs) {
+      auto f = data::load_frame(r, model_);
+      const std::string what = r.mesh.string();
+      validate_mesh(f.scan, what);
+      SPA_CHECK(f.scan.num_faces() > 0, "{}: the scan has no faces", what);
+      SPA_CHECK(f.params.batch() == 1, "{}: expected one SMPL-X parameter set", r.params.string());
+      SPA_CHECK(f.params.expression.size(1) == model_.num_expression(),
+                "{}: the fit has {} expression coefficients, the body model uses {}", r.params.string(),
+                f.params.expression.size(1), model_.num_expression());
+      for (const auto& [name, t] : f.params.fields())
+        SPA_CHECK(!t->defined() || torch::isfinite(*t).all().item<bool>(), "{}: '{}' has non-finite values",
+                  r.params.string(), name);
+      loaded.push_back(std::move(f));
+      prog.tick();
+    }
+  }
+  subject_desc_ = req_.subject.string();
+
+  // Template frame (METHOD.md section 2): translation removed; bones from the mean betas and the
+  // frame's own pose and expression.
+  const auto& tf = loaded[o_.template_frame];
+  A_template_ = avatar::subject_bone_transforms(model_, tf.params, mean_betas_)[0].contiguous();
+  template_expr_ = tf.params.expression[0].to(torch::kFloat32).clone();
+  template_params_body_pose_ = tf.params.body_pose[0].to(torch::kFloat32).clone();
+  {
+    body::SmplxParams p = tf.params;
+    p.betas = mean_betas_.unsqueeze(0);
+    p.transl = torch::zeros({1, 3});
+    smplx_template_ = model_.forward(p).vertices[0].contiguous();
+  }
+  smplx_weights_ = model_.lbs_weights().to(torch::kFloat32);
+  vertex_regions_ = data::smplx_vertex_regions(model_);
+
+  for (size_t i = 0; i < loaded.size(); ++i) {
+    auto& f = loaded[i];
+    FrameData d;
+    d.name = f.take + "/" + f.frame_id;
+    d.scan = std::move(f.scan);
+    const Eigen::RowVector3f t(f.params.transl[0][0].item<float>(), f.params.transl[0][1].item<float>(),
+                               f.params.transl[0][2].item<float>());
+    d.scan.vertices.rowwise() -= t;
+    d.cond = avatar::delta_condition(f.params)[0].clone();
+    d.bones = avatar::relative_bone_transforms(avatar::subject_bone_transforms(model_, f.params, mean_betas_),
+                                               A_template_)[0].contiguous();
+    body::SmplxParams p = f.params;
+    p.transl = torch::zeros({1, 3});
+    d.smplx = to_matx3f(model_.forward(p).vertices[0]);
+    frames_.push_back(std::move(d));
+  }
+  template_scan_ = frames_[o_.template_frame].scan;
+
+  const auto& L = o_.loss;
+  for (int r = 0; r < 5; ++r) {
+    region_w_[r] = static_cast<float>(L.mode == "ref" ? L.region_chamfer[r] : 1.0);
+    region_n_[r] = static_cast<float>(L.mode == "ref" ? L.region_normal[r] : L.w_normal);
+  }
+}
+
+void Trainer::build_networks() {
+  // Network sizes: nn's defaults (the paper's), patched by the preset / config.
+  delta_opts_ = nn::DeltaNetOptions::from_json(merge_patch(nn::DeltaNetOptions{}.to_json(), o_.delta_net));
+  delta_opts_.cond_in_dim = static_cast<int>(63 + model_.num_expression());
+  lbs_opts_ = nn::LbsNetOptions::from_json(merge_patch(nn::LbsNetOptions{}.to_json(), o_.lbs_net));
+  color_opts_ = nn::ColorAutoencoderOptions::from_json(merge_patch(nn::ColorAutoencoderOptions{}.to_json(), o_.color));
+  emd_opts_ = emd_options(o_.emd);
+  torch::manual_seed(o_.seed);
+  delta_ = nn::DeltaNet(delta_opts_);
+  lbs_ = nn::LbsNet(lbs_opts_, model_.parents());
+  encoder_ = nn::ColorEncoder(color_opts_);
+  decoder_ = nn::ColorDecoder(color_opts_);
+  if (!o_.color_autoencoder.empty()) {
+    // A pretrained colour autoencoder (e.g. the color_autoencoder.npz of an earlier run, or one
+    // trained on several subjects as (ref) does): the autoencoder stage is skipped.
+    const fs::path p = o_.color_autoencoder;
+    const auto arrays = io::read_npz(p);
+    nn::load_module_state(*encoder_, avatar::module_arrays(arrays, "encoder/"), p.string() + " [encoder]");
+    nn::load_module_state(*decoder_, avatar::module_arrays(arrays, "decoder/"), p.string() + " [decoder]");
+  }
+}
+
+ScanBatch Trainer::sample_scans(const std::vector<int>& frames, int64_t m, uint64_t seed, bool regions) {
+  ScanBatch b;
+  std::vector<torch::Tensor> P, N, C, R;
+  for (size_t i = 0; i < frames.size(); ++i) {
+    const auto& f = frames_[frames[i]];
+    auto s = data::sample_surface(f.scan, m, mix(seed, i));
+    P.push_back(to_t(s.points));
+    N.push_back(to_t(s.normals));
+    C.push_back(s.colors.rows() == m ? to_t(s.colors) : torch::full({m, 3}, 0.5f));
+    if (regions) {
+      const VecXi r = data::region_labels(s.points, f.smplx, vertex_regions_);
+      R.push_back(torch::from_blob(const_cast<int32_t*>(r.data()), {m}, torch::kInt32).to(torch::kInt64));
+    }
+  }
+  b.points = torch::stack(P);
+  b.normals = torch::stack(N);
+  b.colors = torch::stack(C);
+  if (regions) b.regions = torch::stack(R);
+  return b;
+}
+
+// eq. (12), first term: LBSNet at the body model's vertices in the template pose vs the model's
+// own weights; squared error summed over bones, mean over vertices.
+torch::Tensor Trainer::lbs_reg_loss() {
+  auto w = lbs_->forward(smplx_template_.unsqueeze(0))[0];  // [V,J]
+  return (w - smplx_weights_).pow(2).sum(-1).mean();
+}
+
+std::unique_ptr<torch::optim::Optimizer> Trainer::make_optimizer(int stage) {
+  using torch::optim::Adam;
+  using torch::optim::AdamOptions;
+  switch (stage) {
+    case kStage0: return std::make_unique<Adam>(lbs_->parameters(), AdamOptions(o_.stage0_lr));
+    case kGeometry: {
+      // Per-network learning rates (paper section 3.5).
+      std::vector<torch::optim::OptimizerParamGroup> groups;
+      groups.emplace_back(delta_->parameters(), std::make_unique<AdamOptions>(o_.lr_delta));
+      groups.emplace_back(lbs_->parameters(), std::make_unique<AdamOptions>(o_.lr_lbs));
+      return std::make_unique<Adam>(groups, AdamOptions(o_.lr_delta));
+    }
+    case kSemantic: return std::make_unique<Adam>(std::vector<torch::Tensor>{sem_points_}, AdamOptions(o_.semantic_lr));
+    case kAutoencoder: {
+      auto params = encoder_->parameters();
+      for (auto& p : decoder_->parameters()) params.push_back(p);
+      return std::make_unique<Adam>(params, AdamOptions(o_.ae_lr));
+    }
+    case kAppearance: return std::make_unique<Adam>(std::vector<torch::Tensor>{features_}, AdamOptions(o_.lr_features));
+  }
+  SPA_THROW("bad stage {}", stage);
+}
+
+LossRow Trainer::step_stage0(torch::optim::Optimizer& opt) {
+  opt.zero_grad();
+  auto loss = lbs_reg_loss();
+  loss.backward();
+  opt.step();
+  return {{"total", loss.item<double>()}, {"lbs_reg", loss.item<double>()}};
+}
+
+LossRow Trainer::step_geometry(torch::optim::Optimizer& opt, int64_t step) {
+  const auto& L = o_.loss;
+  const bool ref = L.mode == "ref";
+  const auto fr = batch_frames(o_.seed, kGeometry, step, o_.batch, static_cast<int>(frames_.size()));
+  const int64_t B = static_cast<int64_t>(fr.size()), N = o_.points;
+  // Template samples (template space) and target scan samples (pose space), N each (ref).
+  const auto ts = data::sample_surface(template_scan_, N, seed_of(o_.seed, kGeometry, step, 1000));
+  const auto x = to_t(ts.points), n = to_t(ts.normals);  // [N,3]
+  const auto scans = sample_scans(fr, N, seed_of(o_.seed, kGeometry, step), true);
+  std::vector<torch::Tensor> conds, bones;
+  for (int f : fr) {
+    conds.push_back(frames_[f].cond);
+    bones.push_back(frames_[f].bones);
+  }
+  const auto cond = torch::stack(conds), bone = torch::stack(bones);
+
+  avatar::DeformOptions dopt;
+  const bool stage1 = step < o_.stage1_steps;
+  dopt.lbs_at_undeformed = stage1;
+  dopt.detach_weights = stage1;
+  opt.zero_grad();
+  auto d = avatar::deform_points(delta_, lbs_, x, n, cond, bone, dopt);
+
+  const auto region_w = torch::from_blob(region_w_.data(), {5}, torch::kFloat32).index({scans.regions});  // [B,N]
+  const auto region_n = torch::from_blob(region_n_.data(), {5}, torch::kFloat32).index({scans.regions});
+  LossRow row;
+  auto total = torch::zeros({}, torch::kFloat32);
+  if (L.chamfer) {
+    losses::ChamferOptions co;
+    if (ref) co.weights2 = region_w;  // each p1 -> p2 term takes its nearest scan point's region weight
+    auto c = losses::chamfer_distance(d.points, scans.points, co).loss.mean();
+    row["chamfer"] = c.item<double>();
+    total = total + (ref ? c : c * L.w_chamfer);
+  }
+  if (L.emd || L.normal) {
+    torch::Tensor phi;  // [B,N]
+    {
+      torch::NoGradGuard ng;
+      phi = geometry::emd_assignment(d.points.detach(), scans.points, emd_opts_);
+    }
+    if (L.emd) {
+      const auto y = geometry::gather_points(scans.points, phi);
+      auto d2 = (d.points - y).pow(2).sum(-1);
+      if (!L.emd_squared) d2 = (d2 + 1e-12).sqrt();
+      const auto w = ref ? region_w.gather(1, phi) : torch::full_like(d2, L.w_emd);
+      auto e = (w * d2).mean();
+      row["emd"] = (d2.mean()).item<double>();
+      total = total + e;
+    }
+    if (L.normal) {
+      const auto np = geometry::gather_points(scans.normals, phi);
+      const auto cosv = torch::nn::functional::cosine_similarity(
+          d.normals, np, torch::nn::functional::CosineSimilarityFuncOptions().dim(-1).eps(1e-8));
+      const auto w = region_n.gather(1, phi);
+      auto nl = (w * (1 - cosv)).mean();
+      row["normal"] = (1 - cosv).mean().item<double>();
+      total = total + nl;
+    }
+  }
+  if (L.lbs_reg) {
+    auto r = lbs_reg_loss();
+    row["lbs_reg"] = r.item<double>();
+    total = total + r * (ref ? L.ref_lbs_reg : L.w_reg);
+  }
+  if (L.offset_reg) {
+    auto r = d.offset.pow(2).sum(-1).mean();
+    row["offset_reg"] = r.item<double>();
+    total = total + r * (ref ? L.ref_offset_reg : L.w_reg);
+  }
+  SPA_CHECK(torch::isfinite(total).item<bool>(), "geometry step {}: the loss is not finite ({}); lower the "
+            "learning rates or check the scans", step, total.item<double>());
+  if (total.requires_grad()) {
+    total.backward();
+    opt.step();
+  }
+  row["total"] = total.item<double>();
+  (void)B;
+  return row;
+}
+
+LossRow Trainer::step_semantic(torch::optim::Optimizer& opt, int64_t step) {
+  const int64_t N = sem_points_.size(0);
+  const auto ts = data::sample_surface(template_scan_, N, seed_of(o_.seed, kSemantic, step));
+  const auto y = to_t(ts.points).unsqueeze(0);
+  opt.zero_grad();
+  const auto p = sem_points_.unsqueeze(0);
+  auto c = losses::chamfer_distance(p, y).mean();
+  torch::Tensor phi;
+  {
+    torch::NoGradGuard ng;
+    phi = geometry::emd_assignment(p.detach(), y, emd_opts_);
+  }
+  auto e = (p - geometry::gather_points(y, phi)).pow(2).sum(-1).mean();
+  auto m = torch::mse_loss(sem_points_, semantic_.positions);
+  auto total = o_.semantic_chamfer * c + o_.semantic_emd * e + o_.semantic_start * m;
+  total.backward();
+  opt.step();
+  return {{"total", total.item<double>()}, {"chamfer", c.item<double>()}, {"emd", e.item<double>()},
+          {"start_mse", m.item<double>()}};
+}
+
+LossRow Trainer::step_autoencoder(torch::optim::Optimizer& opt, int64_t step) {
+  const int64_t P = color_pool_.size(0);
+  auto gen = at::detail::createCPUGenerator(seed_of(o_.seed, kAutoencoder, step));
+  const auto idx = torch::randint(P, {std::min<int64_t>(o_.ae_batch, P)}, gen, torch::kInt64);
+  const auto c = color_pool_.index_select(0, idx);
+  opt.zero_grad();
+  const auto z = encoder_->forward(c);
+  const auto r = decoder_->forward(z);
+  // (ref) L1 reconstruction plus a small latent L2, so features stay in a compact range.
+  auto l1 = (r - c).abs().mean();
+  auto lz = z.pow(2).mean();
+  auto total = l1 + o_.ae_latent_l2 * lz;
+  total.backward();
+  opt.step();
+  return {{"total", total.item<double>()}, {"color_l1", l1.item<double>()}};
+}
+
+LossRow Trainer::step_appearance(torch::optim::Optimizer& opt, int64_t step) {
+  const auto fr = batch_frames(o_.seed, kAppearance, step, o_.batch, static_cast<int>(frames_.size()));
+  const auto scans = sample_scans(fr, o_.appearance_points, seed_of(o_.seed, kAppearance, step), false);
+  std::vector<torch::Tensor> posed;
+  for (int f : fr) posed.push_back(posed_cache_[f]);
+  const auto ref = torch::stack(posed);  // [B,N,3]
+  const auto knn = geometry::knn_points(scans.points, ref, o_.knn);  // idx [B,M,K]
+  // eq. (14) as inverse distance weighting (the printed d_i^j is the IDW weight 1/d; guard d = 0).
+  auto w = 1.0 / knn.sqdist.sqrt().clamp_min(1e-6);
+  w = w / w.sum(-1, true);  // [B,M,K]
+  opt.zero_grad();
+  const int64_t B = ref.size(0), M = scans.points.size(1), K = o_.knn, C = features_.size(1);
+  const auto f = features_.index_select(0, knn.idx.reshape({-1})).view({B, M, K, C});
+  const auto agg = (w.unsqueeze(-1) * f).sum(2);  // [B,M,C]
+  const auto c = decoder_->forward(agg);
+  auto mse = torch::mse_loss(c, scans.colors);  // eq. (15)
+  auto total = o_.w_color * mse;
+  total.backward();
+  opt.step();
+  return {{"total", total.item<double>()}, {"color_mse", mse.item<double>()}};
+}
+
+void Trainer::begin_stage(int stage) {
+  torch::NoGradGuard ng;
+  if (stage == kSemantic && !sem_points_.defined()) {
+    // Fixed (face, barycentric) samples on the body model (section 6), placed in the template pose.
+    avatar::SemanticSampleOptions so;
+    so.n = o_.semantic_points;
+    so.seed = o_.semantic_seed;
+    semantic_ = avatar::semantic_samples(model_, smplx_template_, so);
+    sem_points_ = semantic_.positions.clone().set_requires_grad(true);
+  }
+  if (stage == kAutoencoder && !color_pool_.defined()) {
+    std::vector<torch::Tensor> pool;
+    const int64_t per = std::max<int64_t>(1, o_.attribute_samples / static_cast<int64_t>(frames_.size()));
+    for (size_t i = 0; i < frames_.size(); ++i) {
+      auto s = data::sample_surface(frames_[i].scan, per, seed_of(o_.seed, kAutoencoder, -1, i));
+      if (s.colors.rows() == per) pool.push_back(to_t(s.colors));
+    }
+    color_pool_ = pool.empty() ? torch::full({1, 3}, 0.5f) : torch::cat(pool);
+  }
+  if (stage == kAppearance) {
+    if (!features_.defined()) {
+      features_ = encoder_->forward(sem_colors_).detach().clone().set_requires_grad(true);
+    }
+    // The networks are frozen from here on: pose the semantic points to every frame once.
+    std::vector<torch::Tensor> posed;
+    for (const auto& f : frames_) {
+      auto d = avatar::deform_points(delta_, lbs_, sem_points_.detach(), sem_normals_, f.cond.unsqueeze(0),
+                                     f.bones.unsqueeze(0));
+      posed.push_back(d.points[0]);
+    }
+    posed_cache_ = torch::stack(posed);
+  }
+}
+
+void Trainer::end_stage(int stage) {
+  torch::NoGradGuard ng;
+  if (stage == kAutoencoder) {
+    // Kept next to the avatar so that later subjects can reuse it (config key color_autoencoder).
+    io::NpzMap arrays;
+    for (auto& [k, v] : nn::module_state(*encoder_)) arrays["encoder/" + k] = io::tensor_to_npy(v);
+    for (auto& [k, v] : nn::module_state(*decoder_)) arrays["decoder/" + k] = io::tensor_to_npy(v);
+    io::write_npz(req_.out / "color_autoencoder.npz", arrays);
+  }
+  if (stage == kSemantic) {
+    // Normal and colour of each semantic point from the closest template-scan face, found through
+    // dense seeded samples of the scan (each sample carries its face's normal and colour).
+    const auto dense = data::sample_surface(template_scan_, o_.attribute_samples, seed_of(o_.seed, kSemantic, -1));
+    geometry::KdTree tree(dense.points);
+    const auto pts = to_matx3f(sem_points_.detach());
+    MatX3f nrm(pts.rows(), 3), col(pts.rows(), 3);
+    const bool has_c = dense.colors.rows() == dense.points.rows();
+    for (int64_t i = 0; i < pts.rows(); ++i) {
+      const int64_t j = tree.nearest(pts.row(i).data());
+      nrm.row(i) = dense.normals.row(j);
+      col.row(i) = has_c ? Eigen::RowVector3f(dense.colors.row(j)) : Eigen::RowVector3f(0.5f, 0.5f, 0.5f);
+    }
+    sem_normals_ = to_t(nrm);
+    sem_colors_ = to_t(col);
+  }
+}
+
+CheckpointState Trainer::snapshot(int stage, int64_t step, torch::optim::Optimizer* opt) {
+  CheckpointState s;
+  s.stage = stage;
+  s.step = step;
+  s.options = o_.to_json();
+  s.log_csv = log_.to_csv();
+  s.seconds = seconds_before_;
+  s.modules = modules();
+  auto put = [&](const char* k, const torch::Tensor& t) {
+    if (t.defined()) s.tensors[k] = t.detach();
+  };
+  put("sem_points", sem_points_);
+  put("sem_normals", sem_normals_);
+  put("sem_colors", sem_colors_);
+  put("sem_start", semantic_.positions);
+  put("sem_face_ids", semantic_.face_ids);
+  put("sem_bary", semantic_.barycentrics);
+  put("sem_labels", semantic_.labels);
+  put("features", features_);
+  s.optimizer = opt;
+  return s;
+}
+
+void Trainer::restore(const CheckpointState& s) {
+  auto get = [&](const char* k) {
+    auto it = s.tensors.find(k);
+    return it == s.tensors.end() ? torch::Tensor() : it->second.clone();
+  };
+  if (auto t = get("sem_points"); t.defined()) sem_points_ = t.set_requires_grad(true);
+  sem_normals_ = get("sem_normals");
+  sem_colors_ = get("sem_colors");
+  semantic_.positions = get("sem_start");
+  semantic_.face_ids = get("sem_face_ids");
+  semantic_.barycentrics = get("sem_bary");
+  semantic_.labels = get("sem_labels");
+  if (auto t = get("features"); t.defined()) features_ = t.set_requires_grad(true);
+  log_ = LossLog::from_csv(s.log_csv);
+  seconds_before_ = s.seconds;
+}
+
+Avatar Trainer::make_avatar() const {
+  Avatar a;
+  a.points = sem_points_.detach().clone();
+  a.normals = sem_normals_.clone();
+  a.labels = semantic_.labels.clone();
+  a.features = features_.detach().clone();
+  a.face_ids = semantic_.face_ids.clone();
+  a.barycentrics = semantic_.barycentrics.clone();
+  a.A_template = A_template_.clone();
+  a.mean_betas = mean_betas_.clone();
+  a.template_expression = template_expr_.clone();
+  a.template_body_pose = template_params_body_pose_.clone();
+  a.delta_net_options = delta_opts_;
+  a.lbs_net_options = lbs_opts_;
+  a.color_options = color_opts_;
+  a.lbs_parents = model_.parents();
+  a.delta_net = delta_;
+  a.lbs_net = lbs_;
+  a.color_decoder = decoder_;
+  a.delta_net->eval();
+  a.lbs_net->eval();
+  a.color_decoder->eval();
+  a.body = avatar::BodyFingerprint::of(model_);
+  a.config = o_.to_json();
+  a.config["subject"] = req_.subject.string();
+  a.config["model"] = req_.model_path.string();
+  a.provenance = avatar::Provenance::current();
+  a.provenance.subject = req_.subject.string();
+  a.provenance.seed = o_.seed;
+  return a;
+}
+
+TrainResult Trainer::run() {
+  ensure_writable_dir(req_.out);
+  const fs::path ckpt = req_.out / "checkpoint.pt";
+  SPA_CHECK(req_.resume || !fs::exists(ckpt),
+            "'{}' holds a checkpoint of an unfinished run: pass --resume to continue it, or choose another --out",
+            ckpt.string());
+  prepare();
+  build_networks();
+  write_json_file(req_.out / "train_config.json", o_.to_json());
+
+  int start_stage = 0;
+  int64_t start_step = 0;
+  std::optional<CheckpointState> resumed;
+  if (req_.resume && fs::exists(ckpt)) {
+    resumed = read_checkpoint(ckpt, modules());
+    // Only run-control keys may differ between the interrupted run and its continuation.
+    Json a = resumed->options, b = o_.to_json();
+    for (const char* k : {"stop_after", "checkpoint_every"}) {
+      a.erase(k);
+      b.erase(k);
+    }
+    SPA_CHECK(a == b, "'{}' was written with a different training config; resume with the same preset and "
+              "config (see {}/train_config.json), or start a new --out", ckpt.string(), req_.out.string());
+    restore(*resumed);
+    start_stage = resumed->stage;
+    start_step = resumed->step;
+    log::info("resuming from {}: stage {} step {}", ckpt.string(), stage_name(start_stage), start_step);
+  } else if (req_.resume) {
+    log::info("no checkpoint in {}: starting from the beginning", req_.out.string());
+  }
+
+  TrainResult result;
+  std::array<int64_t, kNumStages> totals{};
+  for (int s = 0; s < kNumStages; ++s) {
+    totals[s] = stage_steps(s);
+    result.steps_total += totals[s];
+  }
+  int64_t global = 0;
+  for (int s = 0; s < start_stage; ++s) global += totals[s];
+  global += start_step;
+  const auto t0 = std::chrono::steady_clock::now();
+  auto elapsed = [&] {
+    return seconds_before_ + std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  };
+
+  for (int stage = start_stage; stage < kNumStages; ++stage) {
+    begin_stage(stage);
+    const int64_t total = totals[stage];
+    int64_t step = stage == start_stage ? start_step : 0;
+    auto opt = make_optimizer(stage);
+    if (resumed && stage == start_stage && resumed->has_optimizer) load_optimizer(ckpt, *opt);
+    Progress prog(stage_name(stage), total);
+    prog.set(step);
+    auto save = [&](int st, int64_t sp, torch::optim::Optimizer* op) {
+      const double before = seconds_before_;
+      seconds_before_ = elapsed();
+      write_checkpoint(ckpt, snapshot(st, sp, op));
+      log_.write_csv(req_.out / "train_log.csv");
+      seconds_before_ = before;
+    };
+    for (; step < total; ++step) {
+      if (o_.stop_after >= 0 && global >= o_.stop_after) {
+        save(stage, step, opt.get());
+        result.steps_done = global;
+        result.seconds = elapsed();
+        log::info("stopped after {} steps (stop_after); continue with --resume", global);
+        return result;
+      }
+      LossRow row;
+      switch (stage) {
+        case kStage0: row = step_stage0(*opt); break;
+        case kGeometry: row = step_geometry(*opt, step); break;
+        case kSemantic: row = step_semantic(*opt, step); break;
+        case kAutoencoder: row = step_autoencoder(*opt, step); break;
+        case kAppearance: row = step_appearance(*opt, step); break;
+      }
+      log_.add(stage_name(stage), step, elapsed(), row);
+      ++global;
+      prog.tick(1, format_row(row));
+      if (o_.checkpoint_every > 0 && (step + 1) % o_.checkpoint_every == 0 && step + 1 < total)
+        save(stage, step + 1, opt.get());
+    }
+    prog.finish();
+    end_stage(stage);
+    if (stage + 1 < kNumStages) save(stage + 1, 0, nullptr);
+  }
+
+  result.completed = true;
+  result.steps_done = global;
+  result.seconds = elapsed();
+  result.avatar = make_avatar();
+  result.avatar.provenance.train_seconds = result.seconds;
+  result.avatar.save(req_.out);
+  log_.write_csv(req_.out / "train_log.csv");
+  write_loss_plot(log_, req_.out / "loss_curve.png");
+  std::error_code ec;
+  fs::remove(ckpt, ec);
+  return result;
+}
+
+}  // namespace
+
+TrainResult train_avatar(const body::SmplxModel& model, const TrainRequest& request, const TrainOptions& options) {
+  Trainer t(model, request, options);
+  return t.run();
+}
+
+}  // namespace spa::train

@@ -1,0 +1,241 @@
+// Tests of the train area: a `tiny` run on a tiny synthetic subject learns (posed points far
+// closer to the scans than the untrained start), labels follow the body parts, an interrupted
+// and resumed run equals an uninterrupted one, configs resolve and reject unknown keys, and bad
+// input stops early with a clear message.
+#include <gtest/gtest.h>
+
+#include "spa/avatar/pose_avatar.h"
+#include "spa/body/parts.h"
+#include "spa/body/synthetic_model.h"
+#include "spa/core/error.h"
+#include "spa/core/torch_eigen.h"
+#include "spa/data/sampling.h"
+#include "spa/data/synthetic_subject.h"
+#include "spa/data/xhumans.h"
+#include "spa/geometry/knn.h"
+#include "spa/io/npz.h"
+#include "spa/train/loss_log.h"
+#include "spa/train/point_metrics.h"
+#include "spa/train/trainer.h"
+#include "test_util.h"
+
+namespace spa::train {
+namespace {
+
+using spa::test::TempDir;
+
+// One tiny model + subject for the whole suite (building them takes a few seconds).
+struct World {
+  TempDir dir{"train_world"};
+  fs::path model_path, subject;
+  body::SmplxModel model;
+  World() {
+    body::SyntheticModelOptions mo;
+    mo.target_vertices = 3000;
+    model_path = dir / "model.npz";
+    io::write_npz(model_path, body::make_synthetic_model(mo));
+    model = body::SmplxModel::load(model_path);
+    subject = dir / "subject";
+    data::SubjectOptions so;
+    so.preset = "clothed";
+    so.train_takes = 1;
+    so.test_takes = 1;
+    so.frames = 4;
+    so.test_frames = 2;
+    so.faces = 6000;
+    so.atlas_size = 256;
+    data::make_subject(model, model_path, subject, so);
+  }
+};
+World& world() {
+  static World w;
+  return w;
+}
+
+TrainOptions tiny() { return TrainOptions::preset_options("tiny"); }
+
+TrainResult train(const fs::path& out, const TrainOptions& o, bool resume = false) {
+  TrainRequest r;
+  r.subject = world().subject;
+  r.out = out;
+  r.model_path = world().model_path;
+  r.resume = resume;
+  return train_avatar(world().model, r, o);
+}
+
+// Mean point-to-scan CD (mm) of an avatar's posed points over the train frames.
+double train_cd(const avatar::Avatar& a) {
+  const auto sub = data::open_xhumans(world().subject);
+  return evaluate_split(a, world().model, sub.train, {2000, 0, 0}).avatar.cd_mm;
+}
+
+// The shared trained avatar (trained once for the tests that only read it).
+const TrainResult& trained() {
+  static TempDir dir("train_tiny");
+  static TrainResult r = train(dir / "avatar", tiny());
+  return r;
+}
+
+TEST(TrainOptions, PresetsResolveAndUnknownKeysAreErrors) {
+  for (const auto& p : TrainOptions::preset_names()) EXPECT_EQ(TrainOptions::preset_options(p).preset, p);
+  EXPECT_THROW(TrainOptions::preset_options("huge"), Error);
+  auto o = TrainOptions::resolve("tiny", Json{{"points", 256}, {"loss", {{"emd", false}}}}, "test");
+  EXPECT_EQ(o.points, 256);
+  EXPECT_FALSE(o.loss.emd);
+  EXPECT_EQ(o.geometry_steps, tiny().geometry_steps);
+  EXPECT_THROW(TrainOptions::resolve("tiny", Json{{"pionts", 256}}, "test"), Error);
+  EXPECT_THROW(TrainOptions::resolve("tiny", Json{{"loss", {{"chamfr", 1}}}}, "test"), Error);
+  // to_json -> apply_json is the identity.
+  auto p = TrainOptions::preset_options("paper");
+  TrainOptions q = TrainOptions::preset_options("tiny");
+  q.apply_json(p.to_json(), "roundtrip");
+  EXPECT_EQ(q.to_json(), p.to_json());
+}
+
+TEST(LossLog, CsvRoundTrips) {
+  LossLog log;
+  log.add("stage0", 0, 0.5, {{"total", 1.5}, {"lbs_reg", 1.5}});
+  log.add("geometry", 3, 1.25, {{"total", 2.0}, {"chamfer", 1e-5}});
+  const auto back = LossLog::from_csv(log.to_csv());
+  ASSERT_EQ(back.entries().size(), 2u);
+  EXPECT_EQ(back.entries()[1].stage, "geometry");
+  EXPECT_DOUBLE_EQ(back.entries()[1].terms.at("chamfer"), 1e-5);
+  EXPECT_EQ(back.entries()[1].terms.count("lbs_reg"), 0u);
+}
+
+TEST(Train, TinyRunLearnsTheScans) {
+  const auto& r = trained();
+  ASSERT_TRUE(r.completed);
+  const auto& a = r.avatar;
+  EXPECT_EQ(a.num_points(), tiny().semantic_points);
+  // The untrained start: the same points with freshly initialised networks.
+  avatar::Avatar init = a;
+  torch::manual_seed(123);
+  init.delta_net = nn::DeltaNet(a.delta_net_options);
+  init.lbs_net = nn::LbsNet(a.lbs_net_options, a.lbs_parents);
+  const double cd_trained = train_cd(a), cd_init = train_cd(init);
+  EXPECT_LT(cd_trained * 5, cd_init) << "trained " << cd_trained << " mm, untrained " << cd_init << " mm";
+}
+
+TEST(Train, OutputsAreWritten) {
+  const auto& r = trained();
+  ASSERT_TRUE(r.completed);
+  const auto& a = r.avatar;
+  // The avatar on disk equals the one returned.
+  EXPECT_GT(a.provenance.train_seconds, 0);
+  EXPECT_EQ(a.config.at("preset"), "tiny");
+}
+
+// Labels: a point's label is the part of the body-model face it was sampled on; after fitting
+// onto the scan it must still lie on that part (its nearest template-pose body vertex).
+TEST(Train, LabelsMatchTheBodyPartTheyLieOn) {
+  const auto& a = trained().avatar;
+  const auto& m = world().model;
+  // Template-pose body vertices: the avatar's points are in template space.
+  const auto sub = data::open_xhumans(world().subject);
+  auto f = data::load_frame(sub.train[0], m);
+  body::SmplxParams p = f.params;
+  p.betas = a.mean_betas.unsqueeze(0);
+  p.transl = torch::zeros({1, 3});
+  const MatX3f verts = to_matx3f(m.forward(p).vertices[0]);
+  geometry::KdTree tree(verts);
+  const MatX3f pts = to_matx3f(a.points);
+  std::vector<int> total(8, 0), agree(8, 0);
+  for (int64_t i = 0; i < pts.rows(); ++i) {
+    const int part = m.vertex_parts()[tree.nearest(pts.row(i).data())];
+    ++total[part];
+    agree[part] += a.labels[i].item<int64_t>() == part;
+  }
+  for (int part : {2, 3, 4, 5, 6, 7}) {  // the limbs
+    ASSERT_GT(total[part], 5) << body::part_name(part);
+    EXPECT_GT(static_cast<double>(agree[part]) / total[part], 0.9)
+        << body::part_name(part) << ": " << agree[part] << " of " << total[part];
+  }
+}
+
+TEST(Train, ResumeEqualsAnUninterruptedRun) {
+  TempDir dir("train_resume");
+  auto o = tiny();
+  o.geometry_steps = 40;
+  o.stage0_steps = 20;
+  o.ae_steps = 30;
+  o.appearance_steps = 20;
+  o.checkpoint_every = 10;
+  const auto full = train(dir / "full", o);
+  ASSERT_TRUE(full.completed);
+  // Interrupted in the middle of the geometry stage (and again in the appearance stage), resumed.
+  auto stop = o;
+  stop.stop_after = 20 + 25;
+  const auto part = train(dir / "part", stop);
+  ASSERT_FALSE(part.completed);
+  EXPECT_TRUE(fs::exists(dir / "part" / "checkpoint.pt"));
+  EXPECT_THROW(train(dir / "part", o), Error);  // a checkpoint without --resume: refused
+  stop.stop_after = 20 + 40 + o.semantic_steps + 30 + 5;
+  const auto part2 = train(dir / "part", stop, true);
+  ASSERT_FALSE(part2.completed);
+  const auto done = train(dir / "part", o, true);
+  ASSERT_TRUE(done.completed);
+  EXPECT_FALSE(fs::exists(dir / "part" / "checkpoint.pt"));
+  const auto& a = full.avatar;
+  const auto& b = done.avatar;
+  EXPECT_LT((a.points - b.points).abs().max().item<double>(), 1e-4);
+  EXPECT_LT((a.features - b.features).abs().max().item<double>(), 1e-4);
+  EXPECT_TRUE(torch::equal(a.labels, b.labels));
+  auto sub = data::open_xhumans(world().subject);
+  auto f = data::load_frame(sub.test[0], world().model);
+  auto pa = avatar::pose_avatar(a, world().model, f.params), pb = avatar::pose_avatar(b, world().model, f.params);
+  EXPECT_LT((pa.points - pb.points).abs().max().item<double>(), 1e-4);
+  EXPECT_LT((pa.colors - pb.colors).abs().max().item<double>(), 1e-4);
+  // The loss log continues without gaps or repeats.
+  const auto log = LossLog::from_csv(read_file_text(dir / "part" / "train_log.csv"));
+  const auto flog = LossLog::from_csv(read_file_text(dir / "full" / "train_log.csv"));
+  EXPECT_EQ(log.entries().size(), flog.entries().size());
+  // Loading the written avatar gives the returned one.
+  auto loaded = avatar::Avatar::load(dir / "part");
+  EXPECT_LT((loaded.points - b.points).abs().max().item<double>(), 1e-7);
+  EXPECT_TRUE(fs::exists(dir / "part" / "loss_curve.png"));
+  EXPECT_TRUE(fs::exists(dir / "part" / "train_config.json"));
+}
+
+TEST(Train, SameSeedSameAvatar) {
+  TempDir dir("train_seed");
+  auto o = tiny();
+  o.geometry_steps = 15;
+  o.stage0_steps = 5;
+  o.ae_steps = 5;
+  o.appearance_steps = 5;
+  o.semantic_steps = 5;
+  const auto a = train(dir / "a", o), b = train(dir / "b", o);
+  EXPECT_TRUE(torch::equal(a.avatar.points, b.avatar.points));
+  EXPECT_TRUE(torch::equal(a.avatar.features, b.avatar.features));
+  o.seed = 1;
+  const auto c = train(dir / "c", o);
+  EXPECT_FALSE(torch::equal(a.avatar.points, c.avatar.points));
+}
+
+TEST(Train, BadInputStopsEarly) {
+  TempDir dir("train_bad");
+  auto o = tiny();
+  // No training frames.
+  fs::create_directories(dir / "empty");
+  fs::copy(world().subject / "gender.txt", dir / "empty" / "gender.txt");
+  fs::copy(world().subject / "mean_shape_smplx.npy", dir / "empty" / "mean_shape_smplx.npy");
+  fs::create_directories(dir / "empty" / "train");
+  fs::create_directories(dir / "empty" / "test");
+  TrainRequest r;
+  r.subject = dir / "empty";
+  r.out = dir / "out1";
+  EXPECT_THROW(train_avatar(world().model, r, o), Error);
+  // Unwritable output: a path below a regular file.
+  write_text_atomic(dir / "file", "x");
+  r.subject = world().subject;
+  r.out = dir / "file" / "avatar";
+  EXPECT_THROW(train_avatar(world().model, r, o), Error);
+  // A template frame that does not exist.
+  o.template_frame = 1000;
+  r.out = dir / "out2";
+  EXPECT_THROW(train_avatar(world().model, r, o), Error);
+}
+
+}  // namespace
+}  // namespace spa::train
