@@ -506,6 +506,8 @@ void Trainer::begin_stage(int stage) {
     color_pool_ = pool.empty() ? torch::full({1, 3}, 0.5f) : torch::cat(pool);
   }
   if (stage == kAppearance) {
+    // The decoder is frozen (paper section 3.4): only the features learn.
+    for (auto& p : decoder_->parameters()) p.set_requires_grad(false);
     if (!features_.defined()) {
       features_ = encoder_->forward(sem_colors_).detach().clone().set_requires_grad(true);
     }

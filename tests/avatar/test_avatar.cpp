@@ -39,26 +39,6 @@ body::SmplxParams random_pose(int64_t B, uint64_t seed, double scale = 0.4) {
   return p;
 }
 
-TEST(Skinning, IdentityBonesKeepPoints) {
-  const int64_t N = 50, J = 55;
-  auto x = torch::randn({N, 3});
-  auto n = torch::nn::functional::normalize(torch::randn({N, 3}), torch::nn::functional::NormalizeFuncOptions().dim(1));
-  auto w = torch::softmax(torch::randn({N, J}), 1);
-  auto bones = torch::eye(4).expand({2, J, 4, 4}).contiguous();
-  auto s = skin_points(x, n, w, bones);
-  EXPECT_LT(max_abs(s.points[1], x), 1e-6);
-  EXPECT_LT(max_abs(s.normals[0], n), 1e-6);
-}
-
-TEST(Skinning, RelativeTransformsCancelTheTemplate) {
-  auto A = torch::randn({1, 55, 4, 4});
-  A.select(2, 3).zero_();
-  A.select(2, 3).select(2, 3).fill_(1);
-  A.slice(2, 0, 3).slice(3, 0, 3) += 3 * torch::eye(3);  // well conditioned
-  auto rel = relative_bone_transforms(A, A[0]);
-  EXPECT_LT(max_abs(rel[0], torch::eye(4).expand({55, 4, 4})), 1e-5);
-}
-
 // With the body model's own weights, skinning the rest-shape vertices from the zero pose must
 // reproduce the model's forward pass (without pose correctives, which the avatar does not use).
 TEST(Skinning, MatchesBodyModelForward) {

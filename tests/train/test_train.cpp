@@ -76,33 +76,6 @@ const TrainResult& trained() {
   return r;
 }
 
-TEST(TrainOptions, PresetsResolveAndUnknownKeysAreErrors) {
-  for (const auto& p : TrainOptions::preset_names()) EXPECT_EQ(TrainOptions::preset_options(p).preset, p);
-  EXPECT_THROW(TrainOptions::preset_options("huge"), Error);
-  auto o = TrainOptions::resolve("tiny", Json{{"points", 256}, {"loss", {{"emd", false}}}}, "test");
-  EXPECT_EQ(o.points, 256);
-  EXPECT_FALSE(o.loss.emd);
-  EXPECT_EQ(o.geometry_steps, tiny().geometry_steps);
-  EXPECT_THROW(TrainOptions::resolve("tiny", Json{{"pionts", 256}}, "test"), Error);
-  EXPECT_THROW(TrainOptions::resolve("tiny", Json{{"loss", {{"chamfr", 1}}}}, "test"), Error);
-  // to_json -> apply_json is the identity.
-  auto p = TrainOptions::preset_options("paper");
-  TrainOptions q = TrainOptions::preset_options("tiny");
-  q.apply_json(p.to_json(), "roundtrip");
-  EXPECT_EQ(q.to_json(), p.to_json());
-}
-
-TEST(LossLog, CsvRoundTrips) {
-  LossLog log;
-  log.add("stage0", 0, 0.5, {{"total", 1.5}, {"lbs_reg", 1.5}});
-  log.add("geometry", 3, 1.25, {{"total", 2.0}, {"chamfer", 1e-5}});
-  const auto back = LossLog::from_csv(log.to_csv());
-  ASSERT_EQ(back.entries().size(), 2u);
-  EXPECT_EQ(back.entries()[1].stage, "geometry");
-  EXPECT_DOUBLE_EQ(back.entries()[1].terms.at("chamfer"), 1e-5);
-  EXPECT_EQ(back.entries()[1].terms.count("lbs_reg"), 0u);
-}
-
 TEST(Train, TinyRunLearnsTheScans) {
   const auto& r = trained();
   ASSERT_TRUE(r.completed);

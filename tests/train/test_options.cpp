@@ -1,0 +1,87 @@
+// Training configuration (presets, JSON round trip, unknown keys), the loss log and checkpoints.
+#include <gtest/gtest.h>
+#include <torch/torch.h>
+
+#include "spa/core/error.h"
+#include "spa/train/checkpoint.h"
+#include "spa/train/loss_log.h"
+#include "spa/train/train_options.h"
+#include "test_util.h"
+
+namespace spa::train {
+namespace {
+
+TrainOptions tiny() { return TrainOptions::preset_options("tiny"); }
+
+TEST(TrainOptions, PresetsResolveAndUnknownKeysAreErrors) {
+  for (const auto& p : TrainOptions::preset_names()) EXPECT_EQ(TrainOptions::preset_options(p).preset, p);
+  EXPECT_THROW(TrainOptions::preset_options("huge"), Error);
+  auto o = TrainOptions::resolve("tiny", Json{{"points", 256}, {"loss", {{"emd", false}}}}, "test");
+  EXPECT_EQ(o.points, 256);
+  EXPECT_FALSE(o.loss.emd);
+  EXPECT_EQ(o.geometry_steps, tiny().geometry_steps);
+  EXPECT_THROW(TrainOptions::resolve("tiny", Json{{"pionts", 256}}, "test"), Error);
+  EXPECT_THROW(TrainOptions::resolve("tiny", Json{{"loss", {{"chamfr", 1}}}}, "test"), Error);
+  // to_json -> apply_json is the identity (network patches merge into the preset's).
+  auto p = TrainOptions::preset_options("paper");
+  p.points = 1234;
+  p.loss.region_normal[2] = 7;
+  p.delta_net = Json{{"width", 100}};
+  TrainOptions q = TrainOptions::preset_options("paper");
+  q.apply_json(p.to_json(), "roundtrip");
+  EXPECT_EQ(q.to_json(), p.to_json());
+}
+
+TEST(LossLog, CsvRoundTrips) {
+  LossLog log;
+  log.add("stage0", 0, 0.5, {{"total", 1.5}, {"lbs_reg", 1.5}});
+  log.add("geometry", 3, 1.25, {{"total", 2.0}, {"chamfer", 1e-5}});
+  const auto back = LossLog::from_csv(log.to_csv());
+  ASSERT_EQ(back.entries().size(), 2u);
+  EXPECT_EQ(back.entries()[1].stage, "geometry");
+  EXPECT_DOUBLE_EQ(back.entries()[1].terms.at("chamfer"), 1e-5);
+  EXPECT_EQ(back.entries()[1].terms.count("lbs_reg"), 0u);
+}
+
+TEST(Checkpoint, RoundTripsNetworksTensorsAndAdamState) {
+  spa::test::TempDir dir("ckpt");
+  torch::manual_seed(0);
+  torch::nn::Linear net(4, 3);
+  torch::optim::Adam opt(net->parameters(), torch::optim::AdamOptions(1e-2));
+  auto step = [&](torch::nn::Linear& n, torch::optim::Adam& o) {
+    o.zero_grad();
+    auto loss = n->forward(torch::ones({2, 4})).pow(2).sum();
+    loss.backward();
+    o.step();
+  };
+  step(net, opt);
+  CheckpointState s;
+  s.stage = 2;
+  s.step = 17;
+  s.options = tiny().to_json();
+  s.log_csv = "stage,step,seconds\n";
+  s.seconds = 3.5;
+  s.modules = {{"net", net.get()}};
+  s.tensors = {{"features", torch::arange(6.0).view({2, 3})}};
+  s.optimizer = &opt;
+  write_checkpoint(dir / "c.pt", s);
+  // A second network continues from the checkpoint and takes the same next step.
+  torch::manual_seed(5);
+  torch::nn::Linear net2(4, 3);
+  auto r = read_checkpoint(dir / "c.pt", {{"net", net2.get()}});
+  EXPECT_EQ(r.stage, 2);
+  EXPECT_EQ(r.step, 17);
+  EXPECT_DOUBLE_EQ(r.seconds, 3.5);
+  EXPECT_TRUE(r.has_optimizer);
+  EXPECT_EQ(r.options, tiny().to_json());
+  EXPECT_TRUE(torch::equal(r.tensors.at("features"), torch::arange(6.0).view({2, 3})));
+  torch::optim::Adam opt2(net2->parameters(), torch::optim::AdamOptions(1e-2));
+  load_optimizer(dir / "c.pt", opt2);
+  step(net, opt);
+  step(net2, opt2);
+  EXPECT_TRUE(torch::allclose(net->weight, net2->weight, 1e-6, 1e-7));
+  EXPECT_THROW(read_checkpoint(dir / "missing.pt", {}), Error);
+}
+
+}  // namespace
+}  // namespace spa::train
