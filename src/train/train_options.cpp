@@ -119,7 +119,9 @@ TrainOptions TrainOptions::preset_options(const std::string& name) {
     o.appearance_points = 51200;
     o.checkpoint_every = 200;
   } else if (name == "cpu") {
-    // Chosen by measurement on 2 cores (docs/BENCHMARKS.md, "training presets").
+    // Provisional: sized from the step costs in KERNELS.md (8 x 256 DeltaNet at 2 x 8,192 points is
+    // ~0.3 s per step on 2 idle cores) to fit ~30 minutes; to be re-measured end to end
+    // (docs/BENCHMARKS.md, "training presets").
     o.points = 8192;
     o.batch = 2;
     o.stage0_steps = 300;
