@@ -1,12 +1,135 @@
+// spa bench mesh: our spectral mesher vs Open3D's screened Poisson (depth 8 and 9) on the same
+// oriented points: time, peak heap, vertices, Chamfer and normal consistency to ground truth,
+// topology, and ratios against Open3D depth 9 (issue #7).
+#include <fmt/format.h>
+
 #include <cstdio>
+#include <optional>
 
 #include "bench_suites.h"
+#include "bench_util.h"
+#include "spa/cli/cli_util.h"
+#include "spa/core/log.h"
+#include "spa/mesh/analytic_shapes.h"
+#include "spa/mesh/mesh_checks.h"
+#include "spa/mesh/mesher.h"
 
 namespace spa::bench {
+namespace {
+
+struct Case {
+  std::string name;
+  MatX3f points, normals;
+  Mesh gt;
+};
+
+struct Run {
+  std::string label;
+  mesh::MesherOptions options;
+  int reps = 1;
+};
+
+void run_case(const Case& c, const std::vector<Run>& runs, int64_t metric_samples) {
+  std::printf("\n### %s: %ld points, ground truth %ld faces\n\n", c.name.c_str(), long(c.points.rows()),
+              long(c.gt.num_faces()));
+  struct Row {
+    std::string label;
+    double seconds;
+    mesh::MesherStats stats;
+    Mesh m;
+    mesh::SurfaceDistance d;
+    mesh::TopologyReport topo;
+  };
+  std::vector<Row> rows;
+  for (const Run& r : runs) {
+    Row row;
+    row.label = r.label;
+    std::vector<double> times;
+    for (int i = 0; i < std::max(1, r.reps); ++i) {
+      row.m = mesh::reconstruct_surface(c.points, c.normals, r.options, &row.stats);
+      times.push_back(row.stats.seconds);
+    }
+    std::sort(times.begin(), times.end());
+    row.seconds = times[times.size() / 2];
+    row.d = mesh::compare_surfaces(row.m, c.gt, metric_samples);
+    row.topo = mesh::check_topology(row.m);
+    rows.push_back(std::move(row));
+  }
+  const Row* ref = nullptr;
+  for (const auto& r : rows)
+    if (r.label == "open3d depth 9") ref = &r;
+  if (!ref) ref = &rows.back();
+  Table t({"mesher", "time s", "speed-up vs d9", "peak MB", "vertices", "CD mm", "CD / d9", "NC", "NC / d9",
+           "closed+manifold+outward", "components"});
+  for (const auto& r : rows)
+    t.add({r.label, fmt::format("{:.3f}", r.seconds), fmt::format("{:.1f}x", ref->seconds / r.seconds),
+           fmt::format("{:.0f}", r.stats.peak_bytes / 1048576.0), std::to_string(r.m.num_vertices()),
+           fmt::format("{:.3f}", r.d.cd_mm), fmt::format("{:.3f}", r.d.cd_mm / ref->d.cd_mm),
+           fmt::format("{:.4f}", r.d.nc), fmt::format("{:.4f}", r.d.nc / ref->d.nc),
+           r.topo.watertight_outward() ? "yes" : fmt::format("no ({} boundary, {} non-manifold edges)",
+                                                            r.topo.boundary_edges, r.topo.nonmanifold_edges),
+           std::to_string(r.topo.components)});
+  t.print();
+  for (const auto& r : rows) {
+    std::string stages;
+    for (const auto& [k, v] : r.stats.stage_seconds) stages += fmt::format(" {} {:.3f},", k, v);
+    std::printf("- %s stages (s, last rep):%s", r.label.c_str(), stages.c_str());
+    if (r.stats.grid[0]) std::printf(" grid %dx%dx%d, voxel %.2f mm", r.stats.grid[0], r.stats.grid[1], r.stats.grid[2], 1e3 * r.stats.voxel_size);
+    std::printf("\n");
+  }
+}
+
+}  // namespace
 
 int bench_mesh(const Args& args) {
-  std::fprintf(stderr, "spa bench mesh: not built yet (issue #7)\n");
-  return 2;
+  CLI::App app("Our spectral mesher vs Open3D screened Poisson (depth 8, 9) on the same points", "spa bench mesh");
+  cli::CommonOptions common;
+  cli::add_common_options(app, common);
+  int64_t n = 51200;
+  int reps = 3;
+  int64_t metric_samples = 200000;
+  std::vector<int> sweep;
+  std::vector<double> sigmas;
+  bool skip_open3d = false;
+  app.add_option("--n", n, "points sampled from each synthetic ground truth")->capture_default_str();
+  app.add_option("--reps", reps, "repetitions of our mesher (median reported); Open3D runs once")->capture_default_str();
+  app.add_option("--metric-samples", metric_samples, "area samples per mesh for CD / NC")->capture_default_str();
+  app.add_option("--sweep", sweep, "also run ours at these resolutions (cells along the longest side)");
+  app.add_option("--sigma", sigmas, "also run ours with these Gaussian widths (voxels)");
+  app.add_flag("--no-open3d", skip_open3d, "skip Open3D (design sweeps); ratios are then against the last row");
+  if (auto rc = cli::parse_args(app, args)) return *rc;
+  cli::apply_common_options(common);
+
+  std::printf("## spa bench mesh\n\n%s\n", machine_line().c_str());
+  std::vector<Case> cases;
+  {
+    Case c;
+    c.name = "mannequin (synthetic human, fingers 1.5 cm thick 5 mm apart; gt = its 2 mm marching-cubes mesh)";
+    c.gt = mesh::mesh_analytic_shape(mesh::make_analytic_shape("mannequin"), 0.002);
+    mesh::sample_mesh_surface(c.gt, n, 11, &c.points, &c.normals);
+    cases.push_back(std::move(c));
+  }
+  std::vector<Run> runs;
+  runs.push_back({"ours (spectral, auto)", {}, reps});
+  for (int r : sweep) {
+    Run x{fmt::format("ours res {}", r), {}, reps};
+    x.options.resolution = r;
+    runs.push_back(x);
+  }
+  for (double s : sigmas) {
+    Run x{fmt::format("ours sigma {}", s), {}, reps};
+    x.options.sigma_voxels = s;
+    runs.push_back(x);
+  }
+  if (!skip_open3d)
+    for (int depth : {8, 9}) {
+      Run x{fmt::format("open3d depth {}", depth), {}, 1};
+      x.options.name = "open3d";
+      x.options.depth = depth;
+      runs.push_back(x);
+    }
+  for (const auto& c : cases) run_case(c, runs, metric_samples);
+  return 0;
 }
 
 }  // namespace spa::bench

@@ -10,6 +10,7 @@ packages=(
   zlib1g-dev libstb-dev                     # npz (DEFLATE), PNG/JPEG
   libcli11-dev nlohmann-json3-dev libspdlog-dev libfmt-dev
   libopen3d-dev                             # screened Poisson reference mesher
+  libfftw3-dev                              # FFTs of the spectral Poisson mesher (mesh area)
   libembree-dev                             # ray casting for renders and inside tests
   liblemon-dev                              # exact assignment (EMD reference)
   libtinygltf-dev                           # glTF export and its round-trip check

@@ -1,3 +1,14 @@
 # Sources of the 'mesh' area (see docs/ARCHITECTURE.md).
 target_sources(spa_core PRIVATE
+  marching_cubes.cpp
+  mesh_checks.cpp
+  mesher.cpp
+  spectral_poisson.cpp
+  analytic_shapes.cpp
 )
+# FFTW (single precision, threaded) for the spectral Poisson solver; Debian's libfftw3-dev ships
+# pkg-config files only (docs/KERNELS.md).
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(SPA_FFTW3F REQUIRED IMPORTED_TARGET fftw3f)
+find_library(SPA_FFTW3F_THREADS fftw3f_threads REQUIRED)
+target_link_libraries(spa_core PUBLIC ${SPA_FFTW3F_THREADS} PkgConfig::SPA_FFTW3F)

@@ -1,0 +1,55 @@
+// Oriented points -> closed triangle mesh, with selectable backends (docs/ARCHITECTURE.md "mesh").
+// Shapes: N points, V vertices, F faces.
+//
+//   "spectral" (default): our FFT Poisson solver (spa/mesh/spectral_poisson.h) on a grid fitted
+//              tightly to the points, plus our marching cubes: closed, edge-manifold, outward.
+//   "open3d":  Open3D's screened Poisson (Kazhdan, PoissonRecon v12) at `depth`; per-vertex
+//              density in Mesh::vertex_properties["density"]; optional density trimming.
+#pragma once
+#include <cstddef>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "spa/core/mesh.h"
+#include "spa/core/types.h"
+
+namespace spa::mesh {
+
+struct MesherOptions {
+  std::string name = "spectral";  // backend, one of mesher_names()
+  int depth = 9;                  // open3d: octree depth
+  int resolution = 0;             // spectral: cells along the longest box side; 0 = auto (from the point spacing)
+  double trim_quantile = 0;       // open3d: drop vertices whose density is below this quantile (0 = keep all;
+                                  // trimming opens the surface)
+  bool verbose = false;           // log stage times
+  // spectral only:
+  double voxel_size = 0;          // metres; overrides resolution when > 0
+  double sigma_voxels = -1;       // std of the spectral Gaussian in voxels; < 0 = auto (from the point spacing)
+  bool drop_far_components = true;  // remove surface pieces with no input points nearby, and bubbles
+  double min_component_fraction = 0.01;  // ... smaller than this fraction of the largest piece (vertices)
+  bool density_weights = true;    // weight each normal by the local area per point (uneven sampling)
+};
+
+struct MesherStats {
+  double seconds = 0;                            // wall time of reconstruct_surface
+  size_t peak_bytes = 0;                         // peak heap in use above the level at entry
+  std::map<std::string, double> stage_seconds;   // per stage, e.g. "splat", "fft", "marching_cubes"
+  int grid[3] = {0, 0, 0};                       // spectral: grid size used
+  double voxel_size = 0;                         // spectral: metres
+  int removed_components = 0;                    // spectral: far components dropped
+};
+
+// points [N,3], normals [N,3] (outward; need not be unit length, must be non-zero). Throws spa::Error
+// for fewer than kMinPoints points, mismatched shapes, non-finite values, zero normals, points that
+// span no volume (all identical), or an unknown backend name (the message lists the valid ones).
+// Returns faces counter-clockwise seen from outside and per-vertex normals.
+Mesh reconstruct_surface(const MatX3f& points, const MatX3f& normals, const MesherOptions& options = {},
+                         MesherStats* stats = nullptr);
+
+constexpr int kMinPoints = 8;
+
+// {"spectral", "open3d"}.
+std::vector<std::string> mesher_names();
+
+}  // namespace spa::mesh

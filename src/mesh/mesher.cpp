@@ -1,0 +1,225 @@
+#include "spa/mesh/mesher.h"
+
+#include <ATen/Parallel.h>
+#include <open3d/geometry/PointCloud.h>
+#include <open3d/geometry/TriangleMesh.h>
+#include <open3d/utility/Logging.h>
+
+#include <chrono>
+#include <cmath>
+#include <numeric>
+
+#include "heap_probe.h"
+#include "spa/core/error.h"
+#include "spa/core/log.h"
+#include "spa/mesh/marching_cubes.h"
+#include "spa/mesh/spectral_poisson.h"
+
+namespace spa::mesh {
+namespace {
+
+double now_s() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+
+void validate_input(const MatX3f& points, const MatX3f& normals) {
+  SPA_CHECK(points.rows() >= kMinPoints, "reconstruct_surface: got {} points, need at least {}", points.rows(),
+            kMinPoints);
+  SPA_CHECK(normals.rows() == points.rows(),
+            "reconstruct_surface: normals has {} rows, expected {} (one per point)", normals.rows(), points.rows());
+  for (int64_t i = 0; i < points.rows(); ++i) {
+    SPA_CHECK(points.row(i).allFinite(), "reconstruct_surface: point {} is not finite ({}, {}, {})", i, points(i, 0),
+              points(i, 1), points(i, 2));
+    SPA_CHECK(normals.row(i).allFinite(), "reconstruct_surface: normal {} is not finite ({}, {}, {})", i,
+              normals(i, 0), normals(i, 1), normals(i, 2));
+    SPA_CHECK(normals.row(i).squaredNorm() > 1e-20f, "reconstruct_surface: normal {} is zero", i);
+  }
+  const Eigen::Vector3f ext = points.colwise().maxCoeff() - points.colwise().minCoeff();
+  SPA_CHECK(ext.maxCoeff() > 1e-6f,
+            "reconstruct_surface: the {} points are (nearly) identical (box {} x {} x {} m); need a spread-out sample",
+            points.rows(), ext[0], ext[1], ext[2]);
+}
+
+// Keeps the faces of components that have input points nearby and are not tiny next to the
+// largest; returns the number of components removed.
+int drop_far_components(const MatX3f& points, double cell, double min_fraction, Mesh* m) {
+  const int64_t V = m->num_vertices(), F = m->num_faces();
+  if (F == 0) return 0;
+  std::vector<int> parent(V);
+  std::iota(parent.begin(), parent.end(), 0);
+  auto find = [&](int x) {
+    while (parent[x] != x) x = parent[x] = parent[parent[x]];
+    return x;
+  };
+  for (int64_t f = 0; f < F; ++f) {
+    const int a = find(m->faces(f, 0));
+    parent[find(m->faces(f, 1))] = a;
+    parent[find(m->faces(f, 2))] = a;
+  }
+  // Occupancy of coarse cells holding a point, dilated by one cell.
+  const Eigen::Vector3f lo = points.colwise().minCoeff().array() - float(2 * cell);
+  const Eigen::Vector3f hi = points.colwise().maxCoeff().array() + float(2 * cell);
+  int d[3];
+  for (int k = 0; k < 3; ++k) d[k] = static_cast<int>(std::ceil((hi[k] - lo[k]) / cell)) + 1;
+  std::vector<uint8_t> occ(size_t(d[0]) * d[1] * d[2], 0);
+  auto cell_index = [&](const float* p, int* c) {
+    for (int k = 0; k < 3; ++k) c[k] = static_cast<int>(std::floor((p[k] - lo[k]) / cell));
+  };
+  for (int64_t i = 0; i < points.rows(); ++i) {
+    int c[3];
+    cell_index(points.row(i).data(), c);
+    for (int a = -1; a <= 1; ++a)
+      for (int b = -1; b <= 1; ++b)
+        for (int e = -1; e <= 1; ++e)
+          occ[(size_t(c[0] + a) * d[1] + (c[1] + b)) * d[2] + (c[2] + e)] = 1;
+  }
+  std::vector<int> near(V, 0), total(V, 0);
+  for (int64_t v = 0; v < V; ++v) {
+    const int r = find(static_cast<int>(v));
+    int c[3];
+    cell_index(m->vertices.row(v).data(), c);
+    bool inside = true;
+    for (int k = 0; k < 3; ++k) inside = inside && c[k] >= 0 && c[k] < d[k];
+    ++total[r];
+    if (inside && occ[(size_t(c[0]) * d[1] + c[1]) * d[2] + c[2]]) ++near[r];
+  }
+  // Small closed bubbles come from flipped normals and noise: a human is one connected surface,
+  // so pieces under `min_fraction` of the largest are dropped too.
+  const int largest = *std::max_element(total.begin(), total.end());
+  std::vector<char> keep(V, 0);
+  int removed = 0;
+  for (int64_t v = 0; v < V; ++v)
+    if (total[v] > 0) {
+      keep[v] = 2 * near[v] >= total[v] && total[v] >= min_fraction * largest;
+      removed += !keep[v];
+    }
+  if (removed == 0) return 0;
+  std::vector<int> remap(V, -1);
+  int nv = 0;
+  for (int64_t v = 0; v < V; ++v)
+    if (keep[find(static_cast<int>(v))]) remap[v] = nv++;
+  MatX3f verts(nv, 3);
+  for (int64_t v = 0; v < V; ++v)
+    if (remap[v] >= 0) verts.row(remap[v]) = m->vertices.row(v);
+  int64_t nf = 0;
+  for (int64_t f = 0; f < F; ++f) nf += remap[m->faces(f, 0)] >= 0;
+  MatX3i faces(nf, 3);
+  nf = 0;
+  for (int64_t f = 0; f < F; ++f)
+    if (remap[m->faces(f, 0)] >= 0) {
+      for (int k = 0; k < 3; ++k) faces(nf, k) = remap[m->faces(f, k)];
+      ++nf;
+    }
+  m->vertices = std::move(verts);
+  m->faces = std::move(faces);
+  return removed;
+}
+
+Mesh spectral(const MatX3f& points, const MatX3f& normals, const MesherOptions& o, MesherStats* st) {
+  SpectralOptions so;
+  so.voxel_size = o.voxel_size;
+  so.resolution = o.resolution;
+  so.sigma_voxels = o.sigma_voxels;
+  so.density_weights = o.density_weights;
+  SpectralField field = spectral_poisson_field(points, normals, so);
+  st->stage_seconds["splat"] = field.splat_s;
+  st->stage_seconds["fft"] = field.fft_s;
+  st->stage_seconds["solve"] = field.solve_s;
+  for (int d = 0; d < 3; ++d) st->grid[d] = field.view.dims[d];
+  st->voxel_size = field.view.h;
+  Mesh m;
+  double t = now_s();
+  marching_cubes(field.view, field.iso, &m.vertices, &m.faces);
+  st->stage_seconds["marching_cubes"] = now_s() - t;
+  field.storage.reset();
+  t = now_s();
+  if (o.drop_far_components)
+    st->removed_components = drop_far_components(points, std::max(4 * field.view.h, 2 * field.spacing), o.min_component_fraction, &m);
+  st->stage_seconds["components"] = now_s() - t;
+  if (o.verbose)
+    log::info("spectral mesher: grid {}x{}x{}, voxel {:.2f} mm, sigma {:.2f} voxels, spacing {:.2f} mm, {} far "
+              "components dropped",
+              st->grid[0], st->grid[1], st->grid[2], 1e3 * field.view.h, field.sigma_voxels, 1e3 * field.spacing,
+              st->removed_components);
+  return m;
+}
+
+Mesh open3d_poisson(const MatX3f& points, const MatX3f& normals, const MesherOptions& o, MesherStats* st) {
+  SPA_CHECK(o.depth >= 1 && o.depth <= 14, "reconstruct_surface: open3d depth {} out of range [1, 14]", o.depth);
+  SPA_CHECK(o.trim_quantile >= 0 && o.trim_quantile < 1,
+            "reconstruct_surface: trim_quantile {} out of range [0, 1)", o.trim_quantile);
+  open3d::geometry::PointCloud pcd;
+  pcd.points_.resize(points.rows());
+  pcd.normals_.resize(points.rows());
+  for (int64_t i = 0; i < points.rows(); ++i) {
+    pcd.points_[i] = points.row(i).cast<double>().transpose();
+    pcd.normals_[i] = normals.row(i).cast<double>().transpose().normalized();
+  }
+  const auto level = open3d::utility::GetVerbosityLevel();
+  open3d::utility::SetVerbosityLevel(open3d::utility::VerbosityLevel::Error);
+  double t = now_s();
+  auto [tm, density] = open3d::geometry::TriangleMesh::CreateFromPointCloudPoisson(
+      pcd, static_cast<size_t>(o.depth), 0.f, 1.1f, false, std::max(1, at::get_num_threads()));
+  open3d::utility::SetVerbosityLevel(level);
+  st->stage_seconds["poisson"] = now_s() - t;
+  if (o.trim_quantile > 0 && !density.empty()) {
+    std::vector<double> sorted = density;
+    const size_t q = static_cast<size_t>(o.trim_quantile * (sorted.size() - 1));
+    std::nth_element(sorted.begin(), sorted.begin() + q, sorted.end());
+    const double thr = sorted[q];
+    std::vector<bool> drop(density.size());
+    std::vector<double> kept;
+    for (size_t i = 0; i < density.size(); ++i) {
+      drop[i] = density[i] < thr;
+      if (!drop[i]) kept.push_back(density[i]);
+    }
+    tm->RemoveVerticesByMask(drop);
+    density = std::move(kept);
+  }
+  Mesh m;
+  m.vertices.resize(tm->vertices_.size(), 3);
+  for (size_t i = 0; i < tm->vertices_.size(); ++i) m.vertices.row(i) = tm->vertices_[i].cast<float>().transpose();
+  m.faces.resize(tm->triangles_.size(), 3);
+  for (size_t i = 0; i < tm->triangles_.size(); ++i) m.faces.row(i) = tm->triangles_[i].transpose();
+  VecXf dens(density.size());
+  for (size_t i = 0; i < density.size(); ++i) dens[i] = static_cast<float>(density[i]);
+  if (dens.rows() == m.vertices.rows()) m.vertex_properties["density"] = std::move(dens);
+  return m;
+}
+
+}  // namespace
+
+std::vector<std::string> mesher_names() { return {"spectral", "open3d"}; }
+
+Mesh reconstruct_surface(const MatX3f& points, const MatX3f& normals, const MesherOptions& options,
+                         MesherStats* stats) {
+  const auto names = mesher_names();
+  if (std::find(names.begin(), names.end(), options.name) == names.end())
+    SPA_THROW("reconstruct_surface: unknown mesher '{}'; valid: spectral, open3d", options.name);
+  validate_input(points, normals);
+  MesherStats local;
+  MesherStats* st = stats ? stats : &local;
+  *st = MesherStats{};
+  torch::NoGradGuard no_grad;
+  detail::HeapProbe probe;
+  const double t0 = now_s();
+  Mesh m = options.name == "open3d" ? open3d_poisson(points, normals, options, st)
+                                    : spectral(points, normals, options, st);
+  const double t = now_s();
+  m.normals = per_vertex_normals(m.vertices, m.faces);
+  st->stage_seconds["normals"] = now_s() - t;
+  st->seconds = now_s() - t0;
+  st->peak_bytes = probe.stop();
+  SPA_CHECK(m.num_faces() > 0, "reconstruct_surface ({}): the surface is empty for {} points", options.name,
+            points.rows());
+  if (options.verbose) {
+    std::string stages;
+    for (const auto& [k, v] : st->stage_seconds) stages += fmt::format(" {} {:.3f}s", k, v);
+    log::info("reconstruct_surface ({}): {} points -> {} vertices, {} faces in {:.3f} s ({}), peak {:.0f} MB",
+              options.name, points.rows(), m.num_vertices(), m.num_faces(), st->seconds, stages,
+              st->peak_bytes / 1048576.0);
+  }
+  return m;
+}
+
+}  // namespace spa::mesh
