@@ -1,12 +1,254 @@
+// spa bench kernels: the training kernels against their references, in one process.
+// KNN and Chamfer vs brute force, EMD (ours vs the MSN auction port vs exact), and one DeltaNet /
+// LBSNet training step with the tuned allocator vs glibc's fixed default thresholds.
+#include <malloc.h>
+
+#include <CLI/CLI.hpp>
 #include <cstdio>
+#include <random>
 
 #include "bench_suites.h"
+#include "bench_util.h"
+#include "spa/core/log.h"
+#include "spa/core/runtime.h"
+#include "spa/geometry/emd.h"
+#include "spa/geometry/knn.h"
+#include "spa/losses/chamfer.h"
+#include "spa/losses/emd_loss.h"
+#include "spa/nn/delta_net.h"
+#include "spa/nn/lbs_net.h"
 
 namespace spa::bench {
 
+namespace {
+
+const std::vector<int> kSmplxParents = {-1, 0,  0,  0,  1,  2,  3,  4,  5,  6,  7,  8,  9,  9,  9,  12, 13, 14, 16,
+                                        17, 18, 19, 15, 15, 15, 20, 25, 26, 20, 28, 29, 20, 31, 32, 20, 34, 35, 20,
+                                        37, 38, 21, 40, 41, 21, 43, 44, 21, 46, 47, 21, 49, 50, 21, 52, 53};
+
+// A body-like surface, 1 unit tall (MSN assumes [0,1]^3): ellipsoids for head, torso, arms and
+// legs, sampled area-weighted (approximately, by the ellipsoid's surface-area proxy).
+torch::Tensor body_cloud(int64_t n, uint64_t seed, double jitter) {
+  struct E {
+    double cx, cy, cz, rx, ry, rz;
+  };
+  const std::vector<E> parts = {{0.5, 0.90, 0.5, 0.06, 0.08, 0.07},  {0.5, 0.64, 0.5, 0.13, 0.18, 0.08},
+                                {0.33, 0.66, 0.5, 0.035, 0.15, 0.035}, {0.67, 0.66, 0.5, 0.035, 0.15, 0.035},
+                                {0.44, 0.25, 0.5, 0.05, 0.23, 0.05},  {0.56, 0.25, 0.5, 0.05, 0.23, 0.05}};
+  std::vector<double> area;
+  for (const auto& e : parts)
+    area.push_back(std::pow((std::pow(e.rx * e.ry, 1.6) + std::pow(e.rx * e.rz, 1.6) + std::pow(e.ry * e.rz, 1.6)) / 3,
+                            1 / 1.6));
+  std::mt19937_64 rng(seed);
+  std::discrete_distribution<int> pick(area.begin(), area.end());
+  std::normal_distribution<double> g(0, 1);
+  auto out = torch::empty({1, n, 3});
+  auto a = out.accessor<float, 3>();
+  for (int64_t i = 0; i < n; ++i) {
+    const auto& e = parts[pick(rng)];
+    double u = g(rng), v = g(rng), w = g(rng), r = std::sqrt(u * u + v * v + w * w) + 1e-12;
+    a[0][i][0] = static_cast<float>(e.cx + e.rx * u / r + jitter * g(rng));
+    a[0][i][1] = static_cast<float>(e.cy + e.ry * v / r + jitter * g(rng));
+    a[0][i][2] = static_cast<float>(e.cz + e.rz * w / r + jitter * g(rng));
+  }
+  return out;
+}
+
+std::string f3(double v) { return fmt::format("{:.3f}", v); }
+std::string f4(double v) { return fmt::format("{:.4f}", v); }
+std::string secs(double v) { return v < 0.01 ? fmt::format("{:.2f} ms", v * 1e3) : fmt::format("{:.3f} s", v); }
+
+double mean_dist(const torch::Tensor& x, const torch::Tensor& y, const torch::Tensor& phi) {
+  return losses::emd_loss(x, y, phi, {false, {}}).mean().item<double>();
+}
+
+// 1-NN of every query by brute force (chunked cdist): the reference for the KD-tree.
+torch::Tensor brute_nn(const torch::Tensor& q, const torch::Tensor& r) {
+  std::vector<torch::Tensor> parts;
+  for (int64_t s = 0; s < q.size(1); s += 1024) {
+    auto d = torch::cdist(q.narrow(1, s, std::min<int64_t>(1024, q.size(1) - s)), r);
+    parts.push_back(std::get<1>(d.min(2)));
+  }
+  return torch::cat(parts, 1);
+}
+
+void set_glibc_defaults(bool tuned) {
+  if (tuned) {
+    configure_allocator();
+  } else {
+    // glibc's default values, fixed (explicit mallopt disables the dynamic mmap threshold).
+    mallopt(M_MMAP_THRESHOLD, 128 * 1024);
+    mallopt(M_TRIM_THRESHOLD, 128 * 1024);
+  }
+}
+
+template <class Net, class Fwd>
+Timing train_step_timing(Net& net, Fwd fwd, int reps) {
+  torch::optim::Adam opt(net->parameters(), torch::optim::AdamOptions(5e-4));
+  return time_it(
+      [&] {
+        opt.zero_grad();
+        auto loss = fwd();
+        loss.backward();
+        opt.step();
+      },
+      reps);
+}
+
+}  // namespace
+
 int bench_kernels(const Args& args) {
-  std::fprintf(stderr, "spa bench kernels: not built yet (issue #4)\n");
-  return 2;
+  CLI::App app{"spa bench kernels: KNN, Chamfer, EMD and network steps against their references"};
+  bool quick = false, skip_nets = false;
+  int threads = 0;
+  int64_t n = 51200, n_small = 2048;
+  app.add_flag("--quick", quick, "Fewer repetitions, 1-thread runs skipped (about a minute)");
+  app.add_flag("--skip-nets", skip_nets, "Skip the network training steps");
+  app.add_option("--points", n, "Points per set for KNN / Chamfer / EMD")->capture_default_str();
+  app.add_option("--exact-points", n_small, "Set size for the exact EMD comparison")->capture_default_str();
+  app.add_option("--threads", threads, "LibTorch threads (0 = all cores)");
+  std::vector<std::string> reversed(args.rbegin(), args.rend());
+  try {
+    app.parse(reversed);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  }
+  configure_runtime({threads});
+  const int reps = quick ? 3 : 7;
+  std::printf("spa bench kernels%s (N = %ld)\nmachine: %s\n\n", quick ? " --quick" : "", static_cast<long>(n),
+              machine_line().c_str());
+  Table table({"kernel", "size", "ours", "reference", "ratio (ref / ours)", "notes"});
+
+  auto x = body_cloud(n, 1, 0.004);  // "prediction": independent sample, 4 mm jitter at 1 unit height
+  auto y = body_cloud(n, 2, 0.0);    // "scan"
+
+  // --- KNN: KD-tree 1-NN both ways (2 builds + queries) vs brute force on a query subsample.
+  {
+    auto t = time_it(
+        [&] {
+          geometry::knn_indices(x, y, 1);
+          geometry::knn_indices(y, x, 1);
+        },
+        reps);
+    const int64_t sub = std::min<int64_t>(n, 2048);
+    torch::Tensor bf;
+    auto tb = time_it([&] { bf = brute_nn(x.narrow(1, 0, sub), y); }, 1, false);
+    const double brute = tb.median_s * 2.0 * static_cast<double>(n) / static_cast<double>(sub);
+    auto ours = geometry::knn_indices(x.narrow(1, 0, sub), y, 1).squeeze(-1);
+    const double agree = ours.eq(bf).to(torch::kFloat64).mean().item<double>();
+    table.add({"KNN 1-NN, both directions", fmt::format("{} x {}", n, n), secs(t.median_s), secs(brute),
+               fmt::format("{:.0f}x", brute / t.median_s),
+               fmt::format("brute force timed on {} queries, scaled to 2 x {}; same index {:.4f}", sub, n, agree)});
+    auto t16 = time_it([&] { geometry::knn_indices(x, y, 16); }, reps);
+    table.add({"KNN 16-NN, one direction", fmt::format("{} x {}", n, n), secs(t16.median_s), "-", "-", "tree build + queries"});
+  }
+  // --- Chamfer: forward + backward at N; value vs brute force at 8,192 (both timed).
+  {
+    auto xg = x.clone().requires_grad_(true);
+    auto t = time_it(
+        [&] {
+          auto l = losses::chamfer_distance(xg, y).sum();
+          l.backward();
+        },
+        reps);
+    const int64_t m = std::min<int64_t>(n, 8192);
+    auto xs = x.narrow(1, 0, m), ys = y.narrow(1, 0, m);
+    double ours_v = 0, ref_v = 0;
+    auto to = time_it([&] { ours_v = losses::chamfer_distance(xs, ys).item<double>(); }, reps);
+    auto tr = time_it([&] { ref_v = losses::chamfer_distance_brute_force(xs, ys).item<double>(); }, 1);
+    table.add({"Chamfer fwd+bwd", fmt::format("{} x {}", n, n), secs(t.median_s), "-", "-", "KD-tree + gathered loss"});
+    table.add({"Chamfer fwd", fmt::format("{} x {}", m, m), secs(to.median_s), secs(tr.median_s),
+               fmt::format("{:.0f}x", tr.median_s / to.median_s),
+               fmt::format("brute force (chunked bmm); relative difference {:.1e}", std::abs(ours_v - ref_v) / ref_v)});
+  }
+  // --- EMD at the small size: ours vs MSN port vs exact (LEMON).
+  {
+    auto xs = body_cloud(n_small, 3, 0.004), ys = body_cloud(n_small, 4, 0.0);
+    torch::Tensor pe, po, pm;
+    geometry::EmdStats se;
+    auto te = time_it([&] { pe = geometry::exact_assignment(xs, ys, "euclidean", &se); }, 1, false);
+    const double exact = mean_dist(xs, ys, pe);
+    auto to = time_it([&] { po = geometry::emd_assignment(xs, ys); }, reps);
+    auto tm = time_it([&] { pm = geometry::auction_msn(xs, ys, 0.002, 50); }, reps);
+    auto row = [&](const std::string& name, const torch::Tensor& phi, const Timing& tt) {
+      table.add({name, fmt::format("{} x {}", n_small, n_small), secs(tt.median_s), secs(te.median_s),
+                 fmt::format("{:.1f}x", te.median_s / tt.median_s),
+                 fmt::format("distinct {:.2f} %, mean distance / exact {}",
+                             100 * geometry::distinct_fraction(phi, n_small).item<double>(), f4(mean_dist(xs, ys, phi) / exact))});
+    };
+    row("EMD ours (auction, eps scaling)", po, to);
+    row("EMD MSN port (eps 0.002, 50 it.)", pm, tm);
+    table.add({"EMD exact (LEMON network simplex)", fmt::format("{} x {}", n_small, n_small), secs(te.median_s), "-", "-",
+               fmt::format("mean distance {:.5f}, {} arc-generation rounds", exact, se.exact_rounds)});
+  }
+  // --- EMD at N: ours vs MSN port, ours certified by its dual lower bound.
+  {
+    torch::Tensor po, pm;
+    geometry::EmdStats so, sm;
+    geometry::EmdOptions o;
+    auto to = time_it([&] { po = geometry::emd_assignment(x, y, o, &so); }, reps);
+    o.dual_bound = true;
+    geometry::EmdStats sb;
+    geometry::emd_assignment(x, y, o, &sb);
+    auto tm = time_it([&] { pm = geometry::auction_msn(x, y, 0.002, 50, &sm); }, quick ? 1 : 3);
+    const double ours = mean_dist(x, y, po), msn = mean_dist(x, y, pm);
+    table.add({"EMD ours (auction, eps scaling)", fmt::format("{} x {}", n, n), secs(to.median_s),
+               secs(tm.median_s), fmt::format("{:.2f}x", tm.median_s / to.median_s),
+               fmt::format("vs MSN port; distinct {:.2f} %, mean distance / dual lower bound {} (optimum lies between); "
+                           "{} bids/call, {} global searches",
+                           100 * geometry::distinct_fraction(po, n).item<double>(), f4(ours / sb.lower_bound),
+                           so.bids / (reps + 1), so.fallback_searches / (reps + 1))});
+    table.add({"EMD MSN port (eps 0.002, 50 it.)", fmt::format("{} x {}", n, n), secs(tm.median_s), "-", "-",
+               fmt::format("distinct {:.2f} %, mean distance / ours' lower bound {} (biased low by repeats)",
+                           100 * geometry::distinct_fraction(pm, n).item<double>(), f4(msn / sb.lower_bound))});
+    // batch of 8 frames (the (ref) batch), items in parallel
+    auto xb = x.expand({8, n, 3}).contiguous(), yb = y.expand({8, n, 3}).contiguous();
+    auto tb = time_it([&] { geometry::emd_assignment(xb, yb); }, 1);
+    table.add({"EMD ours, batch 8", fmt::format("8 x {} x {}", n, n), secs(tb.median_s), "-", "-",
+               fmt::format("{} per frame", secs(tb.median_s / 8))});
+  }
+  // --- Network training steps (fwd + bwd + Adam), tuned allocator vs glibc fixed defaults.
+  if (!skip_nets) {
+    for (int64_t pts : {int64_t(8192), n}) {
+      auto xp = body_cloud(pts, 5, 0.0);
+      auto cond = torch::randn({1, 73});
+      nn::DeltaNet delta;
+      nn::LbsNet lbs(nn::LbsNetOptions{}, kSmplxParents);
+      auto target = torch::softmax(torch::randn({1, pts, 55}), -1);
+      auto dfwd = [&] {
+        auto o = delta->forward(xp, cond);
+        return o.offset.pow(2).mean() + o.rotation.pow(2).mean();
+      };
+      auto lfwd = [&] { return (lbs->forward(xp) - target).pow(2).mean(); };
+      const int r = pts > 10000 ? (quick ? 1 : 3) : reps;
+      set_glibc_defaults(false);
+      auto d_off = train_step_timing(delta, dfwd, r);
+      auto l_off = train_step_timing(lbs, lfwd, r);
+      set_glibc_defaults(true);
+      auto d_on = train_step_timing(delta, dfwd, r);
+      auto l_on = train_step_timing(lbs, lfwd, r);
+      auto add = [&](const char* name, const Timing& on, const Timing& off) {
+        table.add({name, fmt::format("{} points", pts), secs(on.median_s), secs(off.median_s),
+                   fmt::format("{:.2f}x", off.median_s / on.median_s),
+                   fmt::format("tuned mallopt vs glibc fixed default thresholds, {} threads", runtime_threads())});
+      };
+      add("DeltaNet step (8 x 512, fwd+bwd+Adam)", d_on, d_off);
+      add("LBSNet step (5 x 128, fwd+bwd+Adam)", l_on, l_off);
+      if (!quick && threads == 0 && runtime_threads() > 1) {
+        const int t_all = runtime_threads();
+        configure_runtime({1});
+        auto d1 = train_step_timing(delta, dfwd, r);
+        auto l1 = train_step_timing(lbs, lfwd, r);
+        configure_runtime({t_all});
+        table.add({"DeltaNet step, 1 thread", fmt::format("{} points", pts), secs(d_on.median_s), secs(d1.median_s),
+                   fmt::format("{:.2f}x", d1.median_s / d_on.median_s), fmt::format("{} threads vs 1", t_all)});
+        table.add({"LBSNet step, 1 thread", fmt::format("{} points", pts), secs(l_on.median_s), secs(l1.median_s),
+                   fmt::format("{:.2f}x", l1.median_s / l_on.median_s), fmt::format("{} threads vs 1", t_all)});
+      }
+    }
+  }
+  table.print();
+  return 0;
 }
 
 }  // namespace spa::bench

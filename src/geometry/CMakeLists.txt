@@ -1,3 +1,5 @@
 # Sources of the 'geometry' area (see docs/ARCHITECTURE.md).
 target_sources(spa_core PRIVATE
+  ${CMAKE_CURRENT_SOURCE_DIR}/knn.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/emd.cpp
 )

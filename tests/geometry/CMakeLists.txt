@@ -1,1 +1,2 @@
-# Tests of the 'geometry' area: spa_add_test(test_geometry file.cpp ...)
+# Tests of the 'geometry' area.
+spa_add_test(test_geometry test_knn.cpp test_emd.cpp)

@@ -1,1 +1,2 @@
-# Tests of the 'nn' area: spa_add_test(test_nn file.cpp ...)
+# Tests of the 'nn' area.
+spa_add_test(test_nn test_nn.cpp)

@@ -1,0 +1,58 @@
+// DeltaNet f_d (METHOD.md section 3): pose-dependent offset and normal rotation of each template
+// point. The condition (body pose 63 / pi, expression 10) goes through a linear encoder to 16
+// dims and is concatenated at layers 0 and 4; 8 x 512 hidden layers with the encoded input
+// skipped into layer 4. ~1.86 M parameters at the defaults. Letters: B batch, N points, C condition.
+#pragma once
+#include <torch/nn/module.h>
+#include <torch/nn/modules/linear.h>
+#include <torch/nn/pimpl.h>
+#include <torch/types.h>
+
+#include "spa/core/json.h"
+#include "spa/nn/mlp.h"
+
+namespace spa::nn {
+
+struct DeltaNetOptions {
+  int width = 512;
+  int depth = 8;
+  double input_scale = 5.0;
+  int frequencies = 4;
+  std::vector<int> skip_layers{4};
+  std::vector<int> cond_layers{0, 4};
+  int cond_in_dim = 73;  // body pose (63, divided by pi) + expression (10); 0 = unconditioned
+  int cond_dim = 16;     // encoded condition width
+  bool weight_norm = true;
+  // "axis_angle" ((ref), default) or "euler" (the paper's wording): how the caller reads `rotation`.
+  std::string rotation = "axis_angle";
+
+  // Missing keys keep the defaults; unknown keys and wrong types throw, naming the key.
+  static DeltaNetOptions from_json(const Json& j);
+  static DeltaNetOptions from_json(const Json& j, const DeltaNetOptions& defaults);
+  Json to_json() const;
+  MlpOptions mlp_options() const;
+};
+
+struct DeltaOutput {
+  torch::Tensor offset;    // [B,N,3]
+  torch::Tensor rotation;  // [B,N,3] (axis-angle by default) applied to the normals
+};
+
+// Condition of DeltaNet from SMPL-X parameters: [body_pose / pi, expression] -> [B,63+ne].
+torch::Tensor delta_condition(const torch::Tensor& body_pose /*[B,63]*/, const torch::Tensor& expression /*[B,ne]*/);
+
+class DeltaNetImpl : public torch::nn::Module {
+ public:
+  explicit DeltaNetImpl(const DeltaNetOptions& options = {});
+  // x [B,N,3] template points, cond [B,cond_in_dim] (undefined when cond_in_dim = 0).
+  DeltaOutput forward(const torch::Tensor& x, const torch::Tensor& cond = {});
+  const DeltaNetOptions& options() const { return options_; }
+
+ private:
+  DeltaNetOptions options_;
+  torch::nn::Linear cond_encoder_{nullptr};
+  Mlp mlp_{nullptr};
+};
+TORCH_MODULE(DeltaNet);
+
+}  // namespace spa::nn

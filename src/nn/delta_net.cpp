@@ -1,0 +1,84 @@
+#include "spa/nn/delta_net.h"
+
+#include <cmath>
+
+#include "spa/core/error.h"
+
+namespace spa::nn {
+
+DeltaNetOptions DeltaNetOptions::from_json(const Json& j) { return from_json(j, DeltaNetOptions{}); }
+
+DeltaNetOptions DeltaNetOptions::from_json(const Json& j, const DeltaNetOptions& d) {
+  check_json_keys(j, {"width", "depth", "input_scale", "frequencies", "skip_layers", "cond_layers", "cond_in_dim",
+                      "cond_dim", "weight_norm", "rotation"},
+                  "delta_net options");
+  DeltaNetOptions o = d;
+  o.width = json_get(j, "width", d.width);
+  o.depth = json_get(j, "depth", d.depth);
+  o.input_scale = json_get(j, "input_scale", d.input_scale);
+  o.frequencies = json_get(j, "frequencies", d.frequencies);
+  o.skip_layers = json_get(j, "skip_layers", d.skip_layers);
+  o.cond_layers = json_get(j, "cond_layers", d.cond_layers);
+  o.cond_in_dim = json_get(j, "cond_in_dim", d.cond_in_dim);
+  o.cond_dim = json_get(j, "cond_dim", d.cond_dim);
+  o.weight_norm = json_get(j, "weight_norm", d.weight_norm);
+  o.rotation = json_get(j, "rotation", d.rotation);
+  SPA_CHECK(o.rotation == "axis_angle" || o.rotation == "euler",
+            "delta_net options: key 'rotation' must be \"axis_angle\" or \"euler\", got \"{}\"", o.rotation);
+  return o;
+}
+
+Json DeltaNetOptions::to_json() const {
+  return Json{{"width", width},         {"depth", depth},           {"input_scale", input_scale},
+              {"frequencies", frequencies}, {"skip_layers", skip_layers}, {"cond_layers", cond_layers},
+              {"cond_in_dim", cond_in_dim}, {"cond_dim", cond_dim},   {"weight_norm", weight_norm},
+              {"rotation", rotation}};
+}
+
+MlpOptions DeltaNetOptions::mlp_options() const {
+  MlpOptions m;
+  m.in_dim = 3;
+  m.out_dim = 6;  // offset (3) + rotation (3)
+  m.width = width;
+  m.depth = depth;
+  m.input_scale = input_scale;
+  m.frequencies = frequencies;
+  m.skip_layers = skip_layers;
+  m.weight_norm = weight_norm;
+  if (cond_in_dim > 0) {
+    m.cond_layers = cond_layers;
+    m.cond_dim = cond_dim;
+  }
+  return m;
+}
+
+torch::Tensor delta_condition(const torch::Tensor& body_pose, const torch::Tensor& expression) {
+  SPA_CHECK(body_pose.dim() == 2 && body_pose.size(1) == 63, "delta_condition: body_pose must be [B,63], got {}",
+            c10::str(body_pose.sizes()));
+  SPA_CHECK(expression.dim() == 2 && expression.size(0) == body_pose.size(0),
+            "delta_condition: expression must be [B,ne] with B = {}, got {}", body_pose.size(0), c10::str(expression.sizes()));
+  return torch::cat({body_pose / M_PI, expression.to(body_pose.dtype())}, 1);  // (ref): pose / pi
+}
+
+DeltaNetImpl::DeltaNetImpl(const DeltaNetOptions& o) : options_(o) {
+  if (o.cond_in_dim > 0) {
+    SPA_CHECK(o.cond_dim > 0, "DeltaNet: cond_dim must be > 0 when cond_in_dim = {}", o.cond_in_dim);
+    cond_encoder_ = register_module("cond_encoder", torch::nn::Linear(o.cond_in_dim, o.cond_dim));
+  }
+  mlp_ = register_module("mlp", Mlp(o.mlp_options()));
+}
+
+DeltaOutput DeltaNetImpl::forward(const torch::Tensor& x, const torch::Tensor& cond) {
+  SPA_CHECK(x.dim() == 3 && x.size(2) == 3, "DeltaNet: x must be [B,N,3], got {}", c10::str(x.sizes()));
+  torch::Tensor c;
+  if (options_.cond_in_dim > 0) {
+    SPA_CHECK(cond.defined() && cond.dim() == 2 && cond.size(0) == x.size(0) && cond.size(1) == options_.cond_in_dim,
+              "DeltaNet: cond must be [B,{}] = [{},{}], got {}", options_.cond_in_dim, x.size(0), options_.cond_in_dim,
+              cond.defined() ? c10::str(cond.sizes()) : std::string("undefined"));
+    c = cond_encoder_->forward(cond);  // [B,16]
+  }
+  auto out = mlp_->forward(x, c);  // [B,N,6]
+  return {out.narrow(-1, 0, 3), out.narrow(-1, 3, 3)};
+}
+
+}  // namespace spa::nn

@@ -1,0 +1,110 @@
+#include "spa/nn/mlp.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "spa/core/error.h"
+#include "spa/nn/positional_encoding.h"
+
+namespace spa::nn {
+
+namespace {
+bool contains(const std::vector<int>& v, int x) { return std::find(v.begin(), v.end(), x) != v.end(); }
+}  // namespace
+
+void check_json_keys(const Json& j, const std::vector<std::string>& allowed, const std::string& what) {
+  if (j.is_null()) return;
+  SPA_CHECK(j.is_object(), "{}: expected a JSON object, got {}", what, j.type_name());
+  for (const auto& item : j.items()) {
+    if (std::find(allowed.begin(), allowed.end(), item.key()) == allowed.end()) {
+      std::string valid;
+      for (const auto& a : allowed) valid += (valid.empty() ? "" : ", ") + a;
+      SPA_THROW("{}: unknown key '{}' (valid: {})", what, item.key(), valid);
+    }
+  }
+}
+
+MlpOptions MlpOptions::from_json(const Json& j) { return from_json(j, MlpOptions{}); }
+
+MlpOptions MlpOptions::from_json(const Json& j, const MlpOptions& d) {
+  check_json_keys(j, {"in_dim", "out_dim", "width", "depth", "input_scale", "frequencies", "skip_layers",
+                      "cond_layers", "cond_dim", "weight_norm", "softplus_beta"},
+                  "mlp options");
+  MlpOptions o = d;
+  o.in_dim = json_get(j, "in_dim", d.in_dim);
+  o.out_dim = json_get(j, "out_dim", d.out_dim);
+  o.width = json_get(j, "width", d.width);
+  o.depth = json_get(j, "depth", d.depth);
+  o.input_scale = json_get(j, "input_scale", d.input_scale);
+  o.frequencies = json_get(j, "frequencies", d.frequencies);
+  o.skip_layers = json_get(j, "skip_layers", d.skip_layers);
+  o.cond_layers = json_get(j, "cond_layers", d.cond_layers);
+  o.cond_dim = json_get(j, "cond_dim", d.cond_dim);
+  o.weight_norm = json_get(j, "weight_norm", d.weight_norm);
+  o.softplus_beta = json_get(j, "softplus_beta", d.softplus_beta);
+  return o;
+}
+
+Json MlpOptions::to_json() const {
+  return Json{{"in_dim", in_dim},           {"out_dim", out_dim},         {"width", width},
+              {"depth", depth},             {"input_scale", input_scale}, {"frequencies", frequencies},
+              {"skip_layers", skip_layers}, {"cond_layers", cond_layers}, {"cond_dim", cond_dim},
+              {"weight_norm", weight_norm}, {"softplus_beta", softplus_beta}};
+}
+
+MlpImpl::MlpImpl(const MlpOptions& o) : options_(o), enc_dim_(encoded_dim(o.in_dim, o.frequencies)) {
+  SPA_CHECK(o.in_dim > 0 && o.out_dim > 0 && o.width > 0 && o.depth >= 0,
+            "Mlp: in_dim, out_dim, width must be > 0 and depth >= 0 (got {}, {}, {}, {})", o.in_dim, o.out_dim,
+            o.width, o.depth);
+  SPA_CHECK(o.cond_layers.empty() || o.cond_dim > 0, "Mlp: cond_layers given but cond_dim = {}", o.cond_dim);
+  const int L = o.depth + 1;  // linear layers
+  for (int l : o.skip_layers)
+    SPA_CHECK(l >= 1 && l < L, "Mlp: skip layer {} out of range [1, {}]", l, L - 1);
+  for (int l : o.cond_layers) SPA_CHECK(l >= 0 && l < L, "Mlp: condition layer {} out of range [0, {}]", l, L - 1);
+  // dims as in SNARF's ImplicitNetwork: [enc, width x depth, out]; the layer feeding a skip layer
+  // outputs width - enc so that [x, encoded input] is width wide again.
+  std::vector<int> dims(L + 1, o.width);
+  dims[0] = enc_dim_;
+  dims[L] = o.out_dim;
+  for (int l = 0; l < L; ++l) {
+    int out = contains(o.skip_layers, l + 1) ? dims[l + 1] - enc_dim_ : dims[l + 1];
+    SPA_CHECK(out > 0, "Mlp: width {} is too small for a skip of {} encoded dims", o.width, enc_dim_);
+    int in = dims[l];
+    if (contains(o.skip_layers, l)) in = dims[l];  // (width - enc) + enc
+    if (contains(o.cond_layers, l)) in += o.cond_dim;
+    layers_.push_back(register_module("lin" + std::to_string(l), WnLinear(in, out, o.weight_norm)));
+  }
+}
+
+torch::Tensor MlpImpl::forward(const torch::Tensor& x, const torch::Tensor& cond_in) {
+  const auto& o = options_;
+  SPA_CHECK(x.size(-1) == o.in_dim, "Mlp: input has {} features, expected {}", x.size(-1), o.in_dim);
+  torch::Tensor cond = cond_in;
+  if (!o.cond_layers.empty()) {
+    SPA_CHECK(cond.defined(), "Mlp: this network is conditioned (cond_dim {}) but no condition was given", o.cond_dim);
+    SPA_CHECK(cond.size(-1) == o.cond_dim, "Mlp: condition has {} features, expected {}", cond.size(-1), o.cond_dim);
+    if (cond.dim() == x.dim() - 1) cond = cond.unsqueeze(-2);  // [B,C] for x [B,N,D]: broadcast over N
+    std::vector<int64_t> shape(x.sizes().begin(), x.sizes().end());
+    shape.back() = o.cond_dim;
+    cond = cond.expand(shape);
+  }
+  auto enc = positional_encoding(o.input_scale == 1.0 ? x : x * o.input_scale, o.frequencies);
+  auto h = enc;
+  const double inv_sqrt2 = 1.0 / std::sqrt(2.0);
+  const int L = static_cast<int>(layers_.size());
+  for (int l = 0; l < L; ++l) {
+    if (contains(o.cond_layers, l)) h = torch::cat({h, cond}, -1);
+    if (contains(o.skip_layers, l)) h = torch::cat({h, enc}, -1) * inv_sqrt2;
+    h = layers_[l]->forward(h);
+    if (l < L - 1) h = torch::softplus(h, o.softplus_beta, 20.0);
+  }
+  return h;
+}
+
+int64_t count_parameters(const torch::nn::Module& module) {
+  int64_t n = 0;
+  for (const auto& p : module.parameters()) n += p.numel();
+  return n;
+}
+
+}  // namespace spa::nn
