@@ -1,0 +1,37 @@
+// Scan regions for the region-weighted losses (METHOD.md section 4, (ref) weights per region:
+// body, face, hands, eyes + mouth). A scan point takes the region of its nearest posed SMPL-X
+// vertex. Shapes: N points, V SMPL-X vertices.
+#pragma once
+#include <string>
+#include <vector>
+
+#include "spa/core/types.h"
+
+namespace spa::body {
+class SmplxModel;
+}
+
+namespace spa::data {
+
+enum Region { Body = 0, Face = 1, LeftHand = 2, RightHand = 3, EyesMouth = 4 };
+constexpr int kNumRegions = 5;
+const char* region_name(int region);
+
+// Region of each of the N points: that of the nearest of the V posed SMPL-X vertices.
+// points [N,3], posed_smplx_vertices [V,3], vertex_region [V] -> [N].
+VecXi region_labels(const MatX3f& points, const MatX3f& posed_smplx_vertices, const std::vector<int>& vertex_region);
+
+// Region of every model vertex [V]: left / right hand from the part table (body/parts.h parts 4
+// and 5), face from face_vertex_ids(), eyes + mouth = eyeball vertices (dominant weight on the
+// eye joints 23, 24) and the lips (face vertices near the mouth landmarks, or where the jaw
+// weight blends with the head's when the model has no landmarks); everything else is body.
+std::vector<int> smplx_vertex_regions(const body::SmplxModel& model);
+
+// The lips: face vertices within max(8 mm, 0.3 x mouth width) of a mouth landmark (landmarks
+// 31..50 of the 51-point set, 31 and 37 the corners), or, without landmarks, front face vertices
+// where the jaw weight blends with the head's (0.2..0.8).
+std::vector<int> mouth_vertex_ids(const body::SmplxModel& model);
+// Eyeball vertices: at least half their LBS weight on the eye joints 23 and 24.
+std::vector<int> eyeball_vertex_ids(const body::SmplxModel& model);
+
+}  // namespace spa::data
