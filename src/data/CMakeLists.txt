@@ -1,6 +1,7 @@
 # Sources of the 'data' area (see docs/ARCHITECTURE.md).
 target_sources(spa_core PRIVATE
   ${CMAKE_CURRENT_SOURCE_DIR}/pose_sequence.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/refine_mesh.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/regions.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/sampling.cpp
 )

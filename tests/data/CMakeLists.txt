@@ -1,2 +1,2 @@
 # Tests of the 'data' area.
-spa_add_test(test_data test_sampling.cpp test_prefetch.cpp test_pose_sequence.cpp test_regions.cpp)
+spa_add_test(test_data test_sampling.cpp test_prefetch.cpp test_pose_sequence.cpp test_regions.cpp test_refine.cpp)
