@@ -1,5 +1,8 @@
 #include <gtest/gtest.h>
 
+#include <Eigen/Geometry>
+#include <map>
+
 #include "../../src/data/refine_mesh.h"
 #include "spa/core/mesh.h"
 
@@ -31,7 +34,10 @@ TEST(Refine, LongestEdgeBisectionKeepsSurfaceAndOrientation) {
   EXPECT_NEAR(volume(W, r.faces), volume(V, F), 1e-6);
   for (const auto& st : r.stencil) {
     float s = 0;
-    for (const auto& [i, w] : st) s += w, EXPECT_GE(w, 0.0f);
+    for (const auto& [i, w] : st) {
+      s += w;
+      EXPECT_GE(w, 0.0f);
+    }
     EXPECT_NEAR(s, 1.0f, 1e-5f);
   }
   // Closed manifold stays closed: every edge has exactly two faces.
