@@ -38,8 +38,13 @@ TEST(Cli, PoseAndModelInfoOnTheSyntheticModel) {
   const auto mesh = spa::io::read_mesh(out);
   EXPECT_GT(mesh.num_faces(), 1000);
   EXPECT_TRUE(mesh.has_colors());
-  // transl moves the whole body up by 1 m: the lowest vertex is well above the template's.
-  EXPECT_GT(mesh.vertices.col(1).minCoeff(), -0.2f);
+  // transl moves the whole body up by exactly 1 m.
+  spa::write_text_atomic(dir / "p0.json", "{\"body_pose\": [" + json.substr(json.find('[') + 1, json.find(']') - json.find('[') - 1) + "]}");
+  ASSERT_EQ(run_cli({"pose", "--model", model, "--params", (dir / "p0.json").string(), "--out", (dir / "p0.ply").string()}), 0);
+  const auto mesh0 = spa::io::read_mesh(dir / "p0.ply");
+  ASSERT_EQ(mesh0.num_vertices(), mesh.num_vertices());
+  EXPECT_NEAR((mesh.vertices.col(1) - mesh0.vertices.col(1)).mean(), 1.0, 1e-4);
+  EXPECT_NEAR((mesh.vertices.col(0) - mesh0.vertices.col(0)).cwiseAbs().maxCoeff(), 0.0, 1e-4);
   // NaN parameters and missing files are clear errors with exit code 1.
   spa::write_text_atomic(dir / "nan.json", "{\"transl\": [0, NaN, 0]}");
   EXPECT_EQ(run_cli({"pose", "--model", model, "--params", (dir / "nan.json").string(), "--out", out}), 1);
