@@ -11,10 +11,7 @@
 #include "spa/core/log.h"
 #include "spa/io/npy_torch.h"
 #include "spa/io/npz.h"
-#if __has_include("spa/io/pickle.h")
 #include "spa/io/pickle.h"
-#define SPA_BODY_HAVE_PICKLE 1
-#endif
 
 namespace spa::body {
 
@@ -52,7 +49,6 @@ bool known_key(const std::string& k) {
   return false;
 }
 
-#ifdef SPA_BODY_HAVE_PICKLE
 // Reads a pickled value: a numpy array, a number or a (nested) list of numbers.
 ParamArray from_pyvalue(const io::PyValue& v, const std::string& source, const std::string& key) {
   using K = io::PyValue::Kind;
@@ -81,7 +77,6 @@ ParamArray from_pyvalue(const io::PyValue& v, const std::string& source, const s
   return out;
 }
 
-#endif
 
 }  // namespace
 
@@ -168,14 +163,10 @@ SmplxParams load_params(const fs::path& path, const SmplxModel& model) {
     for (const auto& [k, a] : io::read_npz(path))
       if (known_key(k)) arrays[k] = from_npy(a, source, k);
   } else if (ext == ".pkl" || ext == ".pickle") {
-#ifndef SPA_BODY_HAVE_PICKLE
-    SPA_THROW("{}: .pkl parameter files need the pickle reader (src/io, issue #2), not built yet", source);
-#else
     const io::PyValue root = io::read_pickle(path);
     SPA_CHECK(root.kind() == io::PyValue::Kind::Dict, "{}: expected a pickled dict of SMPL-X parameters", source);
     for (const char* k : kKeys)
       if (const io::PyValue* v = root.get(k)) arrays[k] = from_pyvalue(*v, source, k);
-#endif
   } else {
     SPA_THROW("{}: unknown parameter file type '{}'; expected .json, .pkl or .npz", source, ext);
   }
@@ -187,16 +178,12 @@ torch::Tensor cpu_f32(const torch::Tensor& t) { return t.detach().to(torch::kCPU
 }  // namespace
 
 void save_params_pkl(const fs::path& path, const SmplxParams& params) {
-#ifndef SPA_BODY_HAVE_PICKLE
-  SPA_THROW("save_params_pkl {}: the pickle writer (src/io, issue #2) is not built yet", path.string());
-#else
   io::PyValue dict = io::PyValue::make_dict();
   for (const auto& [k, t] : params.fields()) {
     SPA_CHECK(t->defined(), "save_params_pkl {}: params.{} is not set", path.string(), k);
     dict.set(k, io::PyValue(io::tensor_to_npy(cpu_f32(*t))));
   }
   io::write_pickle(path, dict);
-#endif
 }
 
 void save_params_npz(const fs::path& path, const SmplxParams& params) {

@@ -8,10 +8,7 @@
 #include "spa/core/log.h"
 #include "spa/io/npy_torch.h"
 #include "spa/io/npz.h"
-#if __has_include("spa/io/pickle.h")
 #include "spa/io/pickle.h"
-#define SPA_BODY_HAVE_PICKLE 1
-#endif
 
 namespace spa::body {
 
@@ -34,9 +31,6 @@ SmplxModel SmplxModel::load(const fs::path& path) {
     return from_npz(io::read_npz(path, &skipped), source);
   }
   if (ext == ".pkl" || ext == ".pickle") {
-#ifndef SPA_BODY_HAVE_PICKLE
-    SPA_THROW("{}: .pkl model files need the pickle reader (src/io, issue #2), not built yet; convert to .npz", source);
-#else
     // The pickle reader turns numpy arrays, scipy sparse matrices (J_regressor) and chumpy
     // arrays into plain arrays; strings and other metadata (bs_style, ...) are skipped.
     const io::PyValue root = io::read_pickle(path);
@@ -47,7 +41,6 @@ SmplxModel SmplxModel::load(const fs::path& path) {
       if (value && value->kind() == io::PyValue::Kind::Array) arrays[key] = value->as_array();
     }
     return from_npz(arrays, source);
-#endif
   }
   SPA_THROW("{}: unknown SMPL-X model file type '{}'; expected .npz or .pkl", source, ext);
 }

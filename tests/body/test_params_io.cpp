@@ -10,15 +10,6 @@
 #include "spa/core/error.h"
 #include "test_util.h"
 
-#if __has_include("spa/io/pickle.h")
-#define SPA_TEST_HAVE_PICKLE 1
-#endif
-#ifdef SPA_TEST_HAVE_PICKLE
-#define SPA_REQUIRE_PICKLE()
-#else
-#define SPA_REQUIRE_PICKLE() GTEST_SKIP() << "the pickle reader (src/io) is not built yet"
-#endif
-
 namespace spa::test {
 namespace {
 
@@ -60,14 +51,12 @@ TEST(ParamsIo, RoundTripsJsonNpzPkl) {
   body::save_params_npz(dir / "p.npz", p);
   EXPECT_LT(max_diff(p, body::load_params(dir / "p.json", model())), 1e-6);
   EXPECT_LT(max_diff(p, body::load_params(dir / "p.npz", model())), 1e-7);
-  SPA_REQUIRE_PICKLE();
   body::save_params_pkl(dir / "p.pkl", p);
   EXPECT_LT(max_diff(p, body::load_params(dir / "p.pkl", model())), 1e-7);
 }
 
 TEST(ParamsIo, PythonReadsOurPickle) {
   SPA_REQUIRE_NUMPY();
-  SPA_REQUIRE_PICKLE();
   TempDir dir("spa_params");
   auto p = random_params(1, 10, 10, 0.5, 42);
   body::save_params_pkl(dir / "p.pkl", p);
@@ -88,7 +77,6 @@ print(repr(float(d['body_pose'][0, 5])))
 
 TEST(ParamsIo, ReadsXHumansStylePickle) {
   SPA_REQUIRE_NUMPY();
-  SPA_REQUIRE_PICKLE();
   TempDir dir("spa_params");
   // As X-Humans SMPLX/mesh-fNNNNN_smplx.pkl: a dict of numpy arrays, (N,) float64 and (1,N) float32.
   const char* script = R"(
@@ -142,10 +130,8 @@ TEST(ParamsIo, ErrorsNameFileAndKey) {
   p.jaw_pose[0][1] = std::nanf("");
   body::save_params_npz(dir / "nan.npz", p);
   expect_error(dir / "nan.npz", {"'jaw_pose'", "non-finite"});
-#ifdef SPA_TEST_HAVE_PICKLE
   body::save_params_pkl(dir / "nan.pkl", p);
   expect_error(dir / "nan.pkl", {"'jaw_pose'", "non-finite"});
-#endif
   write_text_atomic(dir / "type.json", R"({"global_orient": "zero"})");
   expect_error(dir / "type.json", {"'global_orient'"});
   j = Json::object();

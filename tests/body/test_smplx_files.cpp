@@ -11,15 +11,6 @@
 #include "spa/core/error.h"
 #include "test_util.h"
 
-#if __has_include("spa/io/pickle.h")
-#define SPA_TEST_HAVE_PICKLE 1
-#endif
-#ifdef SPA_TEST_HAVE_PICKLE
-#define SPA_REQUIRE_PICKLE()
-#else
-#define SPA_REQUIRE_PICKLE() GTEST_SKIP() << "the pickle reader (src/io) is not built yet"
-#endif
-
 namespace spa::test {
 namespace {
 
@@ -62,7 +53,6 @@ np.savez(sys.argv[2], **out)
 
 TEST(SmplxFiles, PickleWithSparseRegressorLoads) {
   SPA_REQUIRE_NUMPY();
-  SPA_REQUIRE_PICKLE();
   TempDir dir("spa_body_files");
   write_model_npz(dir / "model.npz", make_test_model().arrays);
   const char* script = R"(
