@@ -1,12 +1,107 @@
+// `spa bench data`: time to load one scan frame in each X-Humans mesh format, and to sample
+// 51,200 oriented points (METHOD.md section 5, N per frame) from a 100k-face scan, against
+// Open3D's samplers on the same mesh in the same run.
+#include <open3d/geometry/PointCloud.h>
+#include <open3d/geometry/TriangleMesh.h>
+
+#include <CLI/CLI.hpp>
 #include <cstdio>
 
 #include "bench_suites.h"
+#include "bench_util.h"
+#include "spa/body/smplx_model.h"
+#include "spa/body/synthetic_model.h"
+#include "spa/cli/cli_util.h"
+#include "spa/core/fs.h"
+#include "spa/core/log.h"
+#include "spa/data/prefetch.h"
+#include "spa/data/regions.h"
+#include "spa/data/sampling.h"
+#include "spa/data/synthetic_subject.h"
+#include "spa/data/xhumans.h"
+#include "spa/io/npz.h"
 
 namespace spa::bench {
 
 int bench_data(const Args& args) {
-  std::fprintf(stderr, "spa bench data: not built yet (issue #3)\n");
-  return 2;
+  CLI::App app{"Times frame loading (pkl, ply, obj) and oriented point sampling against Open3D", "spa bench data"};
+  std::string model_path, work = (fs::temp_directory_path() / "spa_bench_data").string();
+  int64_t faces = 100000, points = 51200;
+  int reps = 5;
+  app.add_option("--model", model_path, "SMPL-X model file (default: the synthetic model, seed 0)");
+  app.add_option("--faces", faces, "scan faces")->capture_default_str();
+  app.add_option("--points", points, "points sampled per frame")->capture_default_str();
+  app.add_option("--reps", reps, "timed repetitions (median reported)")->capture_default_str();
+  app.add_option("--work", work, "scratch folder for the generated subject")->capture_default_str();
+  cli::CommonOptions common;
+  cli::add_common_options(app, common);
+  if (auto rc = cli::parse_args(app, args)) return *rc;
+  cli::apply_common_options(common);
+
+  body::SmplxModel model;
+  if (model_path.empty()) {
+    model = body::SmplxModel::from_npz(body::make_synthetic_model({}), "synthetic(seed 0)");
+    model_path = "synthetic(seed 0)";
+  } else {
+    model = body::SmplxModel::load(model_path);
+  }
+  const fs::path root = fs::path(work) / "subject";
+  fs::remove_all(root);
+  data::SubjectOptions so;
+  so.train_takes = 1, so.test_takes = 0, so.frames = 1, so.faces = faces, so.formats = "pkl,ply,obj";
+  const double make_s = time_it([&] { data::make_subject(model, model_path, root, so); }, 1, false).median_s;
+  const data::XHumansSubject pkl = data::open_xhumans(root, {"pkl"}), ply = data::open_xhumans(root, {"ply"}),
+                             obj = data::open_xhumans(root, {"obj"});
+  data::ScanFrame frame;
+  Table t({"step", "ours (ms)", "reference", "reference (ms)", "ratio ref/ours"});
+  auto ms = [](double s) { return fmt::format("{:.1f}", s * 1e3); };
+  const Timing load_pkl = time_it([&] { frame = data::load_frame(pkl.train.at(0), model); }, reps);
+  const Timing load_ply = time_it([&] { data::load_frame(ply.train.at(0), model); }, reps);
+  const Timing load_obj = time_it([&] { data::load_frame(obj.train.at(0), model); }, reps);
+  const Mesh scan_ply = data::load_frame(ply.train.at(0), model).scan;
+  std::printf("scan: %lld faces, %lld vertices (ply), %lld (pkl, split per corner); generated in %.1f s\n",
+              static_cast<long long>(scan_ply.num_faces()), static_cast<long long>(scan_ply.num_vertices()),
+              static_cast<long long>(frame.scan.num_vertices()), make_s);
+
+  // Open3D on the same (welded, vertex-coloured) mesh.
+  open3d::geometry::TriangleMesh o3d;
+  for (int64_t v = 0; v < scan_ply.num_vertices(); ++v) {
+    o3d.vertices_.emplace_back(scan_ply.vertices.row(v).cast<double>().transpose());
+    o3d.vertex_colors_.emplace_back(scan_ply.colors.row(v).cast<double>().transpose() / 255.0);
+    o3d.vertex_normals_.emplace_back(scan_ply.normals.row(v).cast<double>().transpose());
+  }
+  for (int64_t f = 0; f < scan_ply.num_faces(); ++f) o3d.triangles_.emplace_back(scan_ply.faces.row(f).transpose());
+  o3d.ComputeTriangleNormals();
+  const Timing ours_u = time_it([&] { data::sample_surface(scan_ply, points, 1); }, reps);
+  const Timing ours_tex = time_it([&] { data::sample_surface(frame.scan, points, 1); }, reps);
+  const Timing o3d_u = time_it([&] { o3d.SamplePointsUniformly(static_cast<size_t>(points), true); }, reps);
+  const Timing ours_e = time_it([&] { data::sample_surface_even(scan_ply, points, 1); }, std::max(1, reps / 2));
+  const Timing o3d_e = time_it([&] { o3d.SamplePointsPoissonDisk(static_cast<size_t>(points), 5, nullptr, true); },
+                               std::max(1, reps / 2));
+  const data::SurfaceSamples s = data::sample_surface(scan_ply, points, 1);
+  const std::vector<int> table = data::smplx_vertex_regions(model);
+  torch::Tensor posed_t;
+  {
+    torch::NoGradGuard ng;
+    posed_t = model.forward(frame.params).vertices[0].contiguous();
+  }
+  MatX3f posed(posed_t.size(0), 3);
+  std::memcpy(posed.data(), posed_t.data_ptr<float>(), sizeof(float) * static_cast<size_t>(posed_t.numel()));
+  const Timing regions = time_it([&] { data::region_labels(s.points, posed, table); }, reps);
+
+  t.add({"load frame, meshes_pkl + atlas", ms(load_pkl.median_s), "", "", ""});
+  t.add({"load frame, meshes_ply", ms(load_ply.median_s), "", "", ""});
+  t.add({"load frame, meshes_obj + MTL + JPEG", ms(load_obj.median_s), "", "", ""});
+  t.add({fmt::format("sample {} area-weighted (vertex colours)", points), ms(ours_u.median_s),
+         "Open3D SamplePointsUniformly", ms(o3d_u.median_s), fmt::format("{:.2f}", o3d_u.median_s / ours_u.median_s)});
+  t.add({fmt::format("sample {} area-weighted (texture atlas)", points), ms(ours_tex.median_s),
+         "Open3D SamplePointsUniformly", ms(o3d_u.median_s), fmt::format("{:.2f}", o3d_u.median_s / ours_tex.median_s)});
+  t.add({fmt::format("sample {} even (sample elimination)", points), ms(ours_e.median_s),
+         "Open3D SamplePointsPoissonDisk", ms(o3d_e.median_s), fmt::format("{:.2f}", o3d_e.median_s / ours_e.median_s)});
+  t.add({fmt::format("region labels of {} points", points), ms(regions.median_s), "", "", ""});
+  std::printf("%s\n", machine_line().c_str());
+  t.print();
+  return 0;
 }
 
 }  // namespace spa::bench

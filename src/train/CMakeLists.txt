@@ -2,5 +2,8 @@
 target_sources(spa_core PRIVATE
   ${CMAKE_CURRENT_SOURCE_DIR}/checkpoint.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/loss_log.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/loss_plot.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/point_metrics.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/train_options.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/trainer.cpp
 )

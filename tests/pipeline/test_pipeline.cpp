@@ -5,6 +5,7 @@
 #include "spa/body/parts.h"
 #include "spa/body/smplx_model.h"
 #include "spa/cli/cli.h"
+#include "spa/geometry/knn.h"
 #include "spa/core/error.h"
 #include "spa/core/torch_eigen.h"
 #include "spa/data/xhumans.h"
