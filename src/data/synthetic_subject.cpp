@@ -36,20 +36,23 @@ std::vector<std::string> split_csv(const std::string& s) {
 std::string frame_name(int f) { return fmt::format("{:05d}", f); }
 
 // Keeps `keep` faces of (V, F) and drops vertices no face uses; remap[old] = new or -1.
+// Drops the faces not kept and the vertices no kept face uses. Kept vertices keep their relative
+// order, so that a scan without holes has exactly the canonical vertex order (gt/ labels apply).
 void compact(const MatX3i& faces, const std::vector<char>& keep, int64_t nv, MatX3i& out_faces, std::vector<int>& remap,
              std::vector<int>& kept_faces) {
   remap.assign(static_cast<size_t>(nv), -1);
   kept_faces.clear();
   for (int64_t f = 0; f < faces.rows(); ++f)
-    if (keep[static_cast<size_t>(f)]) kept_faces.push_back(static_cast<int>(f));
+    if (keep[static_cast<size_t>(f)]) {
+      kept_faces.push_back(static_cast<int>(f));
+      for (int k = 0; k < 3; ++k) remap[static_cast<size_t>(faces(f, k))] = 0;
+    }
   int next = 0;
+  for (int& r : remap)
+    if (r == 0) r = next++;
   out_faces.resize(static_cast<int64_t>(kept_faces.size()), 3);
   for (size_t i = 0; i < kept_faces.size(); ++i)
-    for (int k = 0; k < 3; ++k) {
-      int& r = remap[static_cast<size_t>(faces(kept_faces[i], k))];
-      if (r < 0) r = next++;
-      out_faces(static_cast<int64_t>(i), k) = r;
-    }
+    for (int k = 0; k < 3; ++k) out_faces(static_cast<int64_t>(i), k) = remap[static_cast<size_t>(faces(kept_faces[i], k))];
 }
 
 io::PyValue float_array(const float* data, int64_t rows, int64_t cols) {

@@ -224,6 +224,14 @@ DtypeInfo dtype_info(const std::string& descr) {
     d.size = 8;
     return d;
   }
+  if (d.kind == 'U' || d.kind == 'S') {  // fixed-width text: UCS-4 code points or bytes per element
+    if (sz.empty() || sz.size() > 9 || sz.find_first_not_of("0123456789") != std::string::npos) return d;
+    const size_t chars = std::stoul(sz);
+    d.size = chars * (d.kind == 'U' ? 4 : 1);
+    d.valid = chars > 0;
+    d.swap = d.kind == 'U' && ((order == '>') == host_little_endian()) && order != '|' && order != '=';
+    return d;
+  }
   if (sz != "1" && sz != "2" && sz != "4" && sz != "8") return d;
   d.size = static_cast<size_t>(sz[0] - '0');
   const bool native_le = host_little_endian();
@@ -238,7 +246,7 @@ DtypeInfo dtype_info(const std::string& descr) {
 
 void check_npy_dtype(const std::string& descr, const std::string& name) {
   const DtypeInfo d = dtype_info(descr);
-  SPA_CHECK(d.valid && d.kind != 'O', "{}: unsupported dtype '{}' (expected one of f4 f8 i1 i2 i4 i8 u1 u2 u4 u8 b1)",
+  SPA_CHECK(d.valid && d.numeric(), "{}: unsupported dtype '{}' (expected one of f4 f8 i1 i2 i4 i8 u1 u2 u4 u8 b1)",
             name, descr);
 }
 
@@ -248,6 +256,41 @@ int64_t NpyArray::numel() const {
   return n;
 }
 size_t NpyArray::item_size() const { return dtype_info(descr).size; }
+
+std::vector<std::string> NpyArray::to_strings() const {
+  const DtypeInfo d = dtype_info(descr);
+  SPA_CHECK(d.valid && (d.kind == 'U' || d.kind == 'S'), "cannot read an array of dtype '{}' (shape {}) as text",
+            descr, shape_str());
+  std::vector<std::string> out;
+  const int64_t n = numel();
+  out.reserve(static_cast<size_t>(n));
+  // Fortran order does not matter for 0-d and 1-d arrays (the only text arrays data sets carry);
+  // higher ranks come back in storage order.
+  for (int64_t i = 0; i < n; ++i) {
+    const uint8_t* e = data.data() + static_cast<size_t>(i) * d.size;
+    std::string t;
+    if (d.kind == 'S') {
+      t.assign(reinterpret_cast<const char*>(e), d.size);
+    } else {
+      for (size_t c = 0; c < d.size / 4; ++c) {  // UCS-4 -> UTF-8
+        uint32_t cp;
+        std::memcpy(&cp, e + 4 * c, 4);
+        if (d.swap) cp = __builtin_bswap32(cp);
+        if (cp < 0x80) t += static_cast<char>(cp);
+        else if (cp < 0x800) t += static_cast<char>(0xC0 | (cp >> 6)), t += static_cast<char>(0x80 | (cp & 0x3F));
+        else if (cp < 0x10000)
+          t += static_cast<char>(0xE0 | (cp >> 12)), t += static_cast<char>(0x80 | ((cp >> 6) & 0x3F)),
+              t += static_cast<char>(0x80 | (cp & 0x3F));
+        else
+          t += static_cast<char>(0xF0 | (cp >> 18)), t += static_cast<char>(0x80 | ((cp >> 12) & 0x3F)),
+              t += static_cast<char>(0x80 | ((cp >> 6) & 0x3F)), t += static_cast<char>(0x80 | (cp & 0x3F));
+      }
+    }
+    t.erase(t.find_last_not_of('\0') + 1);  // numpy pads with NULs
+    out.push_back(std::move(t));
+  }
+  return out;
+}
 char NpyArray::kind() const { return dtype_info(descr).kind; }
 
 std::string NpyArray::shape_str() const { return npy_shape_str(shape); }
@@ -265,7 +308,7 @@ std::string npy_shape_str(const std::vector<int64_t>& shape) {
 template <class T>
 std::vector<T> NpyArray::to_vector() const {
   const DtypeInfo d = dtype_info(descr);
-  SPA_CHECK(d.valid && d.kind != 'O', "cannot convert an array of dtype '{}' (shape {}) to numbers", descr,
+  SPA_CHECK(d.valid && d.numeric(), "cannot convert an array of dtype '{}' (shape {}) to numbers", descr,
             shape_str());
   const int64_t n = numel();
   SPA_CHECK(static_cast<uint64_t>(n) * d.size == data.size(),
@@ -397,8 +440,8 @@ NpyArray parse_npy(const uint8_t* bytes, size_t size, const std::string& name) {
     a.data.assign(bytes + h.data_offset, bytes + size);
     return a;
   }
-  SPA_CHECK(d.valid, "{}: unsupported dtype '{}' (expected one of f4 f8 i1 i2 i4 i8 u1 u2 u4 u8 b1)", name,
-            h.descr);
+  SPA_CHECK(d.valid, "{}: unsupported dtype '{}' (expected one of f4 f8 i1 i2 i4 i8 u1 u2 u4 u8 b1, Un, Sn)",
+            name, h.descr);
   // Overflow-safe element count: every partial product must fit in the bytes present.
   uint64_t need = d.size;
   for (int64_t dim : h.shape)

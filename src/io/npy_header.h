@@ -15,10 +15,11 @@ struct NpyHeader {
 };
 
 struct DtypeInfo {
-  bool valid = false;  // a supported numeric dtype, or an object dtype (kind 'O')
-  char kind = '?';     // 'f', 'i', 'u', 'b', 'O'
+  bool valid = false;  // a supported numeric dtype, text (kinds 'U', 'S') or an object dtype ('O')
+  char kind = '?';     // 'f', 'i', 'u', 'b', 'U', 'S', 'O'
   size_t size = 0;     // bytes per element
   bool swap = false;   // stored in the non-native byte order
+  bool numeric() const { return kind == 'f' || kind == 'i' || kind == 'u' || kind == 'b'; }
 };
 
 DtypeInfo dtype_info(const std::string& descr);

@@ -20,7 +20,7 @@ torch::Tensor from_vector(std::vector<T>&& v, const std::vector<int64_t>& shape,
 
 torch::Tensor npy_to_tensor(const NpyArray& a) {
   const DtypeInfo d = dtype_info(a.descr);
-  SPA_CHECK(d.valid && d.kind != 'O', "npy_to_tensor: unsupported dtype '{}' (shape {})", a.descr, a.shape_str());
+  SPA_CHECK(d.valid && d.numeric(), "npy_to_tensor: unsupported dtype '{}' (shape {})", a.descr, a.shape_str());
   const auto& s = a.shape;
   switch (d.kind) {
     case 'f':

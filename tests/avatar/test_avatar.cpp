@@ -164,7 +164,9 @@ TEST(PoseAvatar, ZeroNetworksAtTemplatePoseGiveTheTemplate) {
   auto a = make_avatar(200, 6);
   {
     torch::NoGradGuard ng;
-    for (auto& p : a.delta_net->parameters()) p.zero_();
+    // Zero the gains and biases, not the weight-norm directions v (0 / ||0|| is NaN).
+    for (auto& kv : a.delta_net->named_parameters())
+      if (kv.key().find("weight_v") == std::string::npos) kv.value().zero_();
   }
   auto p = body::SmplxParams::zeros(1, model().num_betas(), model().num_expression());
   p.transl = torch::tensor({{0.5f, 1.0f, -2.0f}});

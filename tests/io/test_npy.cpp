@@ -167,6 +167,27 @@ np.savez_compressed(os.path.join(sys.argv[1], 'deflate.npz'), **a)
   }
 }
 
+TEST(Npz, TextArraysAsAmassWritesThem) {
+  // AMASS stores gender as a 0-d unicode array; GRAB and older files use bytes ('|S').
+  SPA_REQUIRE_NUMPY();
+  TempDir dir("npztext");
+  python_or_fail(R"PY(
+import sys, os, numpy as np
+np.savez(os.path.join(sys.argv[1], 't.npz'), gender=np.array('female'), names=np.array(['a', 'b\u00e9c', 'xyz']),
+         big=np.array(['be'], dtype='>U3'), raw=np.array([b'male', b'ne']), x=np.zeros(2))
+)PY",
+                 {dir.path().string()});
+  const NpzMap m = read_npz(dir / "t.npz");
+  ASSERT_EQ(m.size(), 5u);
+  EXPECT_TRUE(m.at("gender").is_text());
+  EXPECT_EQ(m.at("gender").to_strings(), std::vector<std::string>{"female"});
+  EXPECT_EQ(m.at("names").to_strings(), (std::vector<std::string>{"a", "b\xc3\xa9" "c", "xyz"}));
+  EXPECT_EQ(m.at("big").to_strings(), std::vector<std::string>{"be"});
+  EXPECT_EQ(m.at("raw").to_strings(), (std::vector<std::string>{"male", "ne"}));
+  EXPECT_THROW(m.at("gender").to_vector<float>(), Error);
+  EXPECT_THROW(m.at("x").to_strings(), Error);
+}
+
 TEST(Npz, OurWriterIsReadByNumpy) {
   SPA_REQUIRE_NUMPY();
   TempDir dir("npzw");

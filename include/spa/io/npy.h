@@ -20,8 +20,10 @@ struct NpyArray {
 
   int64_t numel() const;        // product of shape (1 for a 0-d array)
   size_t item_size() const;     // bytes per element, from descr
-  char kind() const;            // 'f', 'i', 'u', 'b' (or 'O' for object arrays)
+  char kind() const;            // 'f', 'i', 'u', 'b'; 'U' / 'S' for text, 'O' for object arrays
   bool is_object() const { return kind() == 'O'; }
+  bool is_text() const { return kind() == 'U' || kind() == 'S'; }  // e.g. AMASS's gender
+  std::vector<std::string> to_strings() const;  // text arrays only, NUL padding removed
   std::string shape_str() const;  // "(3, 4)" as numpy prints it
 
   // All elements in C (row-major) order, converted to T (float, double, int32_t, int64_t,
