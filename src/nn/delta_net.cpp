@@ -10,7 +10,7 @@ DeltaNetOptions DeltaNetOptions::from_json(const Json& j) { return from_json(j, 
 
 DeltaNetOptions DeltaNetOptions::from_json(const Json& j, const DeltaNetOptions& d) {
   check_json_keys(j, {"width", "depth", "input_scale", "frequencies", "skip_layers", "cond_layers", "cond_in_dim",
-                      "cond_dim", "weight_norm", "rotation"},
+                      "cond_dim", "weight_norm", "rotation", "output_init_scale"},
                   "delta_net options");
   DeltaNetOptions o = d;
   o.width = json_get(j, "width", d.width);
@@ -23,6 +23,8 @@ DeltaNetOptions DeltaNetOptions::from_json(const Json& j, const DeltaNetOptions&
   o.cond_dim = json_get(j, "cond_dim", d.cond_dim);
   o.weight_norm = json_get(j, "weight_norm", d.weight_norm);
   o.rotation = json_get(j, "rotation", d.rotation);
+  o.output_init_scale = json_get(j, "output_init_scale", d.output_init_scale);
+  SPA_CHECK(o.output_init_scale > 0, "delta_net options: key 'output_init_scale' must be > 0, got {}", o.output_init_scale);
   SPA_CHECK(o.rotation == "axis_angle" || o.rotation == "euler",
             "delta_net options: key 'rotation' must be \"axis_angle\" or \"euler\", got \"{}\"", o.rotation);
   return o;
@@ -32,7 +34,7 @@ Json DeltaNetOptions::to_json() const {
   return Json{{"width", width},         {"depth", depth},           {"input_scale", input_scale},
               {"frequencies", frequencies}, {"skip_layers", skip_layers}, {"cond_layers", cond_layers},
               {"cond_in_dim", cond_in_dim}, {"cond_dim", cond_dim},   {"weight_norm", weight_norm},
-              {"rotation", rotation}};
+              {"rotation", rotation},       {"output_init_scale", output_init_scale}};
 }
 
 MlpOptions DeltaNetOptions::mlp_options() const {
@@ -66,6 +68,19 @@ DeltaNetImpl::DeltaNetImpl(const DeltaNetOptions& o) : options_(o) {
     cond_encoder_ = register_module("cond_encoder", torch::nn::Linear(o.cond_in_dim, o.cond_dim));
   }
   mlp_ = register_module("mlp", Mlp(o.mlp_options()));
+  if (o.output_init_scale != 1.0) {
+    // The output layer is the last "linK" module; its gain (weight norm) or weight, and its bias.
+    const std::string last = "lin" + std::to_string(o.depth) + ".";
+    torch::NoGradGuard no_grad;
+    int scaled = 0;
+    for (auto& kv : mlp_->named_parameters()) {
+      const std::string& name = kv.key();
+      if (name.rfind(last, 0) != 0 || name == last + "weight_v") continue;
+      kv.value().mul_(o.output_init_scale);
+      ++scaled;
+    }
+    SPA_CHECK(scaled >= 2, "DeltaNet: output layer '{}' not found (internal)", last);
+  }
 }
 
 DeltaOutput DeltaNetImpl::forward(const torch::Tensor& x, const torch::Tensor& cond) {

@@ -127,7 +127,7 @@ TrainOptions TrainOptions::preset_options(const std::string& name) {
     o.stage0_steps = 300;
     o.stage1_steps = 100;
     o.geometry_steps = 1500;
-    o.delta_net = Json{{"width", 256}};
+    o.delta_net = Json{{"width", 256}, {"output_init_scale", 0.01}};
     o.semantic_points = 16384;
     o.ae_steps = 500;
     o.appearance_steps = 300;
@@ -139,7 +139,7 @@ TrainOptions TrainOptions::preset_options(const std::string& name) {
     o.stage0_steps = 200;
     o.stage1_steps = 50;
     o.geometry_steps = 500;
-    o.delta_net = Json{{"width", 128}, {"depth", 6}};
+    o.delta_net = Json{{"width", 128}, {"depth", 6}, {"output_init_scale", 0.01}};
     o.semantic_points = 8192;
     o.ae_steps = 300;
     o.appearance_steps = 150;
@@ -149,12 +149,12 @@ TrainOptions TrainOptions::preset_options(const std::string& name) {
     // Seconds, for tests: small networks, few points, few steps.
     o.points = 512;
     o.batch = 2;
-    o.stage0_steps = 60;
+    o.stage0_steps = 300;  // fewer leave LBSNet on its initial plateau (loss 0.65 after 60 steps)
     o.stage1_steps = 10;
     o.geometry_steps = 80;
     o.lr_delta = 2e-3;
     o.lr_lbs = 1e-3;
-    o.delta_net = Json{{"width", 64}, {"depth", 4}};
+    o.delta_net = Json{{"width", 64}, {"depth", 4}, {"output_init_scale", 0.01}};
     o.lbs_net = Json{{"width", 32}, {"depth", 3}};
     o.color = Json{{"width", 32}};
     o.semantic_points = 1024;

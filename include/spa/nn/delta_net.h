@@ -25,6 +25,10 @@ struct DeltaNetOptions {
   bool weight_norm = true;
   // "axis_angle" ((ref), default) or "euler" (the paper's wording): how the caller reads `rotation`.
   std::string rotation = "axis_angle";
+  // Multiplies the output layer's initial gain and bias. 1 = PyTorch's default init (ref), whose
+  // offsets start at ~0.1-0.3 m and take hundreds of steps to shrink; the short CPU presets use
+  // 0.01 so that geometry training starts at the plain skinning of the template.
+  double output_init_scale = 1.0;
 
   // Missing keys keep the defaults; unknown keys and wrong types throw, naming the key.
   static DeltaNetOptions from_json(const Json& j);
