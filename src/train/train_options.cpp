@@ -13,7 +13,7 @@ namespace spa::train {
   X(preset) X(seed) X(template_frame) X(points) X(batch) X(stage0_steps) X(stage0_lr)              \
   X(stage1_steps) X(geometry_steps) X(geometry_epochs) X(lr_delta) X(lr_lbs) X(delta_net)          \
   X(lbs_net) X(color) X(emd) X(semantic_points) X(semantic_steps) X(semantic_lr)                   \
-  X(semantic_chamfer) X(semantic_emd) X(semantic_start) X(semantic_seed) X(attribute_samples)      \
+  X(semantic_chamfer) X(semantic_emd) X(semantic_emd_solver) X(semantic_start) X(semantic_seed) X(attribute_samples)      \
   X(color_autoencoder) X(ae_steps) X(ae_batch) X(ae_lr) X(ae_latent_l2) X(appearance_steps)        \
   X(appearance_epochs) X(appearance_points) X(knn) X(lr_features) X(w_color) X(checkpoint_every)   \
   X(stop_after) X(max_train_frames)
@@ -157,7 +157,7 @@ TrainOptions TrainOptions::preset_options(const std::string& name) {
     o.delta_net = Json{{"width", 64}, {"depth", 4}, {"output_init_scale", 0.01}};
     o.lbs_net = Json{{"width", 32}, {"depth", 3}};
     o.color = Json{{"width", 32}};
-    o.semantic_points = 1024;
+    o.semantic_points = 2048;  // 1,024 points mesh into a blobby body with detached hands
     o.semantic_steps = 30;
     o.attribute_samples = 20000;
     o.ae_steps = 100;

@@ -152,7 +152,7 @@ class Trainer {
   nn::DeltaNetOptions delta_opts_;
   nn::LbsNetOptions lbs_opts_;
   nn::ColorAutoencoderOptions color_opts_;
-  geometry::EmdOptions emd_opts_;
+  geometry::EmdOptions emd_opts_, semantic_emd_opts_;
   nn::DeltaNet delta_{nullptr};
   nn::LbsNet lbs_{nullptr};
   nn::ColorEncoder encoder_{nullptr};
@@ -272,6 +272,7 @@ void Trainer::build_networks() {
   lbs_opts_ = nn::LbsNetOptions::from_json(merge_patch(nn::LbsNetOptions{}.to_json(), o_.lbs_net));
   color_opts_ = nn::ColorAutoencoderOptions::from_json(merge_patch(nn::ColorAutoencoderOptions{}.to_json(), o_.color));
   emd_opts_ = emd_options(o_.emd);
+  semantic_emd_opts_ = emd_options(merge_patch(o_.emd, o_.semantic_emd_solver));
   torch::manual_seed(o_.seed);
   delta_ = nn::DeltaNet(delta_opts_);
   lbs_ = nn::LbsNet(lbs_opts_, model_.parents());
@@ -436,7 +437,7 @@ LossRow Trainer::step_semantic(torch::optim::Optimizer& opt, int64_t step) {
   torch::Tensor phi;
   {
     torch::NoGradGuard ng;
-    phi = geometry::emd_assignment(p.detach(), y, emd_opts_);
+    phi = geometry::emd_assignment(p.detach(), y, semantic_emd_opts_);
   }
   auto e = (p - geometry::gather_points(y, phi)).pow(2).sum(-1).mean();
   auto m = torch::mse_loss(sem_points_, semantic_.positions);

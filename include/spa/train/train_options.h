@@ -53,6 +53,11 @@ struct TrainOptions {
   int64_t semantic_steps = 50;
   double semantic_lr = 1e-3;
   double semantic_chamfer = 2000, semantic_emd = 2000, semantic_start = 1;
+  // Patch over geometry::EmdOptions for the semantic stage. Its two sets differ in area
+  // distribution (body vs clothed scan), where our auction's candidate lists run dry and its global
+  // fallback searches cost seconds per call at 4k points; MSN's auction, which (ref) uses
+  // everywhere, is fast there, and this stage only needs the pull, not a bijection.
+  Json semantic_emd_solver = Json{{"method", "msn"}};
   uint64_t semantic_seed = 0;      // fixed, so every subject gets the same (face, barycentric) pairs
   int64_t attribute_samples = 200000;  // dense scan samples for normals / colours of the points
 
