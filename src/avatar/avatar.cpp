@@ -37,13 +37,19 @@ BodyFingerprint BodyFingerprint::of(const body::SmplxModel& model) {
   f.num_expression = model.num_expression();
   const auto vt = model.v_template().detach().to(torch::kCPU, torch::kFloat32).contiguous();
   f.v_template_hash = fnv1a_hex(vt.data_ptr<float>(), sizeof(float) * vt.numel());
+  // Shape space and joint regressor: they decide the bone transforms an avatar is posed with, and
+  // models of one topology (e.g. synthetic models of different seeds) share v_template.
+  const auto sd = model.shapedirs().detach().to(torch::kCPU, torch::kFloat32).contiguous();
+  const auto jr = model.J_regressor().detach().to(torch::kCPU, torch::kFloat32).contiguous();
+  f.shape_hash = fnv1a_hex(sd.data_ptr<float>(), sizeof(float) * sd.numel()) +
+                 fnv1a_hex(jr.data_ptr<float>(), sizeof(float) * jr.numel());
   return f;
 }
 
 Json BodyFingerprint::to_json() const {
   return Json{{"num_vertices", num_vertices}, {"num_faces", num_faces},       {"num_joints", num_joints},
               {"num_betas", num_betas},       {"num_expression", num_expression},
-              {"v_template_hash", v_template_hash}};
+              {"v_template_hash", v_template_hash}, {"shape_hash", shape_hash}};
 }
 
 BodyFingerprint BodyFingerprint::from_json(const Json& j, const std::string& what) {
@@ -55,6 +61,7 @@ BodyFingerprint BodyFingerprint::from_json(const Json& j, const std::string& wha
   f.num_betas = json_get<int64_t>(j, "num_betas", 0);
   f.num_expression = json_get<int64_t>(j, "num_expression", 0);
   f.v_template_hash = json_get<std::string>(j, "v_template_hash", "");
+  f.shape_hash = json_get<std::string>(j, "shape_hash", "");
   return f;
 }
 
@@ -70,6 +77,10 @@ void BodyFingerprint::check_matches(const BodyFingerprint& m, const std::string&
             "{} was trained on a body model with v_template hash {}, the given model's is {} (same "
             "layout, different model file): use the model file the avatar was trained with",
             what, v_template_hash, m.v_template_hash);
+  SPA_CHECK(shape_hash.empty() || shape_hash == m.shape_hash,
+            "{} was trained on a body model with shape-space hash {}, the given model's is {} (same template, "
+            "different shapedirs or J_regressor): use the model file the avatar was trained with",
+            what, shape_hash, m.shape_hash);
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -38,6 +38,7 @@ constexpr const char* kAvatarFormatName = "spa-avatar";
 struct BodyFingerprint {
   int64_t num_vertices = 0, num_faces = 0, num_joints = 0, num_betas = 0, num_expression = 0;
   std::string v_template_hash;  // FNV-1a 64 of the float32 v_template bytes, hex
+  std::string shape_hash;       // the same of shapedirs and J_regressor (empty in older files: not checked)
 
   static BodyFingerprint of(const body::SmplxModel& model);
   Json to_json() const;
