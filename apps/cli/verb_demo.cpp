@@ -1,8 +1,7 @@
 // `spa demo`: the main job on the embedded synthetic default, through the same verbs a user runs,
-// so that it exercises exactly the user-facing code. Reuses finished steps unless --fresh.
-// What it covers grows with the pipeline: today the synthetic body model, posed meshes and their
-// renders; training, animation, try-on and evaluation join as those verbs are built (#3, #5, #6, #8).
-#include <array>
+// so that it exercises exactly the user-facing code: body model -> two clothed subjects -> trained
+// avatars -> animation of a test take, virtual try-on, renders, evaluation -> one-page report.
+// Every step is skipped when its output exists (a rerun resumes), unless --fresh.
 #include <chrono>
 #include <cstdio>
 
@@ -11,7 +10,6 @@
 #include "spa/cli/verbs.h"
 #include "spa/core/error.h"
 #include "spa/core/fs.h"
-#include "spa/core/json.h"
 #include "spa/core/log.h"
 #include "spa/core/progress.h"
 
@@ -30,73 +28,120 @@ std::string join(const std::vector<std::string>& v) {
   return s;
 }
 
-// SMPL-X params in the X-Humans keys (body_pose: joints 1..21, 3 axis-angle values each).
-Json pose_params(const std::vector<std::pair<int, std::array<double, 3>>>& joints) {
-  std::vector<double> body(63, 0.0);
-  for (const auto& [j, r] : joints)
-    for (int k = 0; k < 3; ++k) body[3 * (j - 1) + k] = r[k];
-  return Json{{"global_orient", {0.0, 0.0, 0.0}}, {"body_pose", body}, {"transl", {0.0, 0.0, 0.0}}};
+std::string read_or(const fs::path& p, const std::string& fallback) {
+  std::error_code ec;
+  return fs::exists(p, ec) ? read_file_text(p) : fallback;
+}
+
+double seconds_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
 }  // namespace
 
 int verb_demo(const Args& args) {
-  CLI::App app{"The main job on the synthetic default: body model -> posed meshes -> renders -> report.", "spa demo"};
+  CLI::App app{"The main job on the synthetic default: body model -> two clothed subjects -> trained avatars -> "
+               "animation, virtual try-on, renders, evaluation -> report.md",
+               "spa demo"};
   fs::path out = "demo_out";
+  std::string preset = "demo";
   bool fresh = false;
   CommonOptions common;
   app.add_option("--out", out, "Output folder")->capture_default_str();
+  app.add_option("--preset", preset, "Training preset of both avatars: tiny | demo | cpu | paper")->capture_default_str();
   app.add_flag("--fresh", fresh, "Redo every step, even those whose outputs exist");
   add_common_options(app, common);
   if (auto rc = parse_args(app, args)) return *rc;
   apply_common_options(common);
   ensure_writable_dir(out);
 
-  const std::string o = out.string(), model = o + "/model/synthetic_smplx.npz";
-  // Joint ids (docs/SMPLX.md): 1/2 hips, 4/5 knees, 16/17 shoulders, 18/19 elbows, 22 jaw.
-  const std::vector<std::pair<std::string, Json>> poses = {
-      {"a_pose", pose_params({{16, {0, 0, -1.1}}, {17, {0, 0, 1.1}}})},
-      {"walk", pose_params({{1, {-0.5, 0, 0}}, {2, {0.3, 0, 0}}, {4, {0.6, 0, 0}}, {5, {0.2, 0, 0}},
-                            {16, {0, 0, -1.2}}, {17, {0, 0, 1.2}}, {18, {0, -0.8, 0}}, {19, {0, 0.8, 0}}})},
-      {"squat", pose_params({{1, {-1.3, 0, 0.15}}, {2, {-1.3, 0, -0.15}}, {4, {1.5, 0, 0}}, {5, {1.5, 0, 0}},
-                             {16, {0, -0.9, -0.2}}, {17, {0, 0.9, 0.2}}})},
+  const std::string o = out.string();
+  const std::string model = o + "/model/synthetic_smplx.npz";
+  const std::string alice = o + "/subjects/alice", bob = o + "/subjects/bob";
+  const std::string av_alice = o + "/avatars/alice", av_bob = o + "/avatars/bob";
+  const std::string av_tryon = o + "/avatars/alice_wearing_bob";
+  const std::string anim = o + "/animation/alice", anim_tryon = o + "/animation/alice_wearing_bob";
+  const std::string r = o + "/renders";
+  auto with_common = [&](std::vector<std::string> a) {
+    if (common.threads > 0) a.insert(a.end(), {"--threads", std::to_string(common.threads)});
+    if (common.quiet) a.push_back("--quiet");
+    return a;
   };
-  std::vector<DemoStep> steps = {{"synthetic SMPL-X-format body model", model,
-                                  {"make-body-model", "--out", model, "--seed", "0"}}};
-  for (const auto& [name, params] : poses) {
-    const std::string p = o + "/poses/" + name + ".json", mesh = o + "/meshes/" + name + ".ply";
-    if (fresh || !fs::exists(p)) write_json_file(p, params);
-    steps.push_back({"pose '" + name + "'", mesh, {"pose", "--model", model, "--params", p, "--out", mesh}});
-    steps.push_back({"render '" + name + "'", o + "/renders/" + name + ".png",
-                     {"render", "--mesh", mesh, "--out", o + "/renders/" + name + ".png", "--turntable", "4",
-                      "--size", "320x480"}});
-  }
+
+  // bob (the try-on donor) wears the loose preset (skirt, hair), so the swap is visible.
+  const std::vector<DemoStep> steps = {
+      {"synthetic SMPL-X-format body model", model, {"make-body-model", "--out", model, "--seed", "0"}},
+      {"clothed subject 'alice' (shirt, trousers)", alice + "/subject.json",
+       with_common({"make-subject", "--model", model, "--out", alice, "--preset", "clothed", "--seed", "1"})},
+      {"clothed subject 'bob' (shirt, skirt, hair)", bob + "/subject.json",
+       with_common({"make-subject", "--model", model, "--out", bob, "--preset", "clothed-loose", "--seed", "2"})},
+      {"render alice's first training scan", r + "/subject.png",
+       {"render", "--mesh", alice + "/train/Take1/meshes_ply/mesh-f00001.ply", "--out", r + "/subject.png",
+        "--turntable", "4", "--size", "320x480"}},
+      {"train avatar 'alice'", av_alice + "/avatar.json",
+       with_common({"train", "--model", model, "--subject", alice, "--out", av_alice, "--preset", preset})},
+      {"train avatar 'bob'", av_bob + "/avatar.json",
+       with_common({"train", "--model", model, "--subject", bob, "--out", av_bob, "--preset", preset})},
+      {"animate alice on her test take (unseen poses)", anim + "/DONE",
+       with_common({"animate", "--avatar", av_alice, "--motion", alice + "/test/Take1", "--out", anim, "--render",
+                    "--points", "--export", "glb"})},
+      {"render alice's posed points by semantic part", r + "/avatar_labels.png",
+       {"render", "--points", anim + "/00001.points.ply", "--out", r + "/avatar_labels.png", "--color", "labels",
+        "--turntable", "4", "--size", "320x480"}},
+      {"render alice's mesh beside her test scan", r + "/compare.png",
+       {"render", "--mesh", anim + "/00001.ply", "--compare", alice + "/test/Take1/meshes_ply/mesh-f00001.ply",
+        "--out", r + "/compare.png", "--size", "400x600"}},
+      {"compose: alice wearing bob's upper body and legs (points + appearance)", av_tryon + "/composition.json",
+       {"compose", "--base", av_alice, "--donor", av_bob, "--parts", "body,left_arm,right_arm,left_leg,right_leg",
+        "--mode", "points", "--out", av_tryon}},
+      {"animate the composed avatar", anim_tryon + "/DONE",
+       with_common({"animate", "--avatar", av_tryon, "--motion", alice + "/test/Take1", "--out", anim_tryon,
+                    "--frames", "0:6", "--render"})},
+      {"evaluate alice on the test split", o + "/eval/alice/metrics.md",
+       with_common({"eval", "--avatar", av_alice, "--subject", alice, "--split", "test", "--out", o + "/eval/alice"})},
+  };
 
   const auto start = std::chrono::steady_clock::now();
   for (size_t i = 0; i < steps.size(); ++i) {
     const auto& s = steps[i];
-    if (!fresh && fs::exists(s.output)) {
+    std::error_code ec;
+    if (!fresh && fs::exists(s.output, ec)) {
       log::info("[demo {}/{}] {}: reusing {}", i + 1, steps.size(), s.title, s.output.string());
       continue;
     }
     log::info("[demo {}/{}] {}: spa {}", i + 1, steps.size(), s.title, join(s.args));
     const auto t0 = std::chrono::steady_clock::now();
+    if (fresh) {
+      // A step that stopped half-way leaves its folder; --fresh means redo, not resume.
+      for (const std::string& dir : {av_alice, av_bob, av_tryon, anim, anim_tryon})
+        if (s.output.string().rfind(dir + "/", 0) == 0) fs::remove_all(dir, ec);
+    }
     const int rc = run_cli(s.args);
-    SPA_CHECK(rc == 0, "demo step {} ('{}') failed with exit code {}; command: spa {}", i + 1, s.title, rc, join(s.args));
-    log::info("[demo {}/{}] done in {}", i + 1, steps.size(),
-              format_duration(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count()));
+    SPA_CHECK(rc == 0, "demo step {} ('{}') failed with exit code {}; command: spa {}", i + 1, s.title, rc,
+              join(s.args));
+    log::info("[demo {}/{}] done in {}", i + 1, steps.size(), format_duration(seconds_since(t0)));
   }
 
-  std::string report = "# spa demo report\n\nProduced by `spa demo --out " + o +
-                       "`: the synthetic SMPL-X-format body model (`model/synthetic_smplx.npz`), posed by `spa pose` "
-                       "and rendered by `spa render` (turntables, 4 views).\n\n";
-  for (const auto& [name, params] : poses)
-    report += "## " + name + "\n\n![" + name + "](renders/" + name + ".png)\n\nMesh: `meshes/" + name + ".ply`\n\n";
-  report += "Training, animation, virtual try-on and evaluation join this report as `spa train`, `spa animate`, "
-            "`spa compose` and `spa eval` are built (issues #5, #6, #8).\n";
+  // One page, relative links, so the folder can be moved or attached as is.
+  std::string report = "# spa demo report\n\n";
+  report += "Produced by `spa demo --out " + o + " --preset " + preset +
+            "`: the synthetic SMPL-X-format body model, two synthetic clothed subjects in the X-Humans layout, "
+            "an avatar trained on each, animated with poses of a test take it never saw, a virtual try-on, and "
+            "the evaluation against the test scans.\n\n";
+  report += "## The subject (first training scan)\n\n![subject](renders/subject.png)\n\n";
+  report += "## The avatar's points by semantic part\n\n![parts](renders/avatar_labels.png)\n\n";
+  report += "## Animation of a test take (meshed by the spectral Poisson mesher)\n\n"
+            "![animation](animation/alice/contact_sheet.png)\n\n"
+            "Prediction beside the test scan of the same frame:\n\n![compare](renders/compare.png)\n\n"
+            "Rigged glTF of the avatar in the canonical pose: `animation/alice/avatar.glb`.\n\n";
+  report += "## Virtual try-on: alice wearing bob's clothes (body, arms, legs from bob)\n\n"
+            "![try-on](animation/alice_wearing_bob/contact_sheet.png)\n\n";
+  report += "## Training (alice)\n\n![loss](avatars/alice/loss_curve.png)\n\n";
+  report += "## Evaluation on the test split (alice)\n\n" + read_or(out / "eval/alice/metrics.md", "(no metrics)\n") +
+            "\n";
   write_text_atomic(out / "report.md", report);
-  log::info("demo finished in {}",
-            format_duration(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count()));
+  log::info("demo finished in {}; report: {}", format_duration(seconds_since(start)),
+            fs::absolute(out / "report.md").string());
   std::printf("%s\n", fs::absolute(out / "report.md").string().c_str());
   return 0;
 }

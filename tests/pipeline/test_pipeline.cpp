@@ -1,12 +1,16 @@
 // End-to-end tests of animate, compose, export and eval on tiny synthetic avatars trained once
 // per test run (preset tiny: seconds).
+#include <fcntl.h>
 #include <gtest/gtest.h>
+#include <sys/file.h>
+#include <unistd.h>
 
 #include "spa/body/parts.h"
 #include "spa/body/smplx_model.h"
 #include "spa/cli/cli.h"
 #include "spa/geometry/knn.h"
 #include "spa/core/error.h"
+#include "spa/core/fs.h"
 #include "spa/core/torch_eigen.h"
 #include "spa/data/xhumans.h"
 #include "spa/eval/surface_metrics.h"
@@ -23,12 +27,37 @@ using spa::cli::run_cli;
 
 namespace {
 
+// The model, two subjects and two tiny avatars are built once per test binary and shared by the
+// test processes (ctest runs each test in its own process, -j2 two at a time): a cache folder
+// next to the binary, keyed by the binary's size and mtime, built under a file lock. Outputs go
+// to a per-process temporary folder.
+fs::path fixture_root() {
+  const fs::path exe = fs::read_symlink("/proc/self/exe");
+  const auto stamp = fs::last_write_time(exe).time_since_epoch().count();
+  return exe.parent_path() / ("pipeline_fixture_" + std::to_string(fs::file_size(exe)) + "_" + std::to_string(stamp));
+}
+
 class Pipeline : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     dir_ = new test::TempDir("spa_pipeline");
-    const std::string d = dir_->path().string();
-    model_ = d + "/model.npz";
+    fixture_ = fixture_root();
+    fs::create_directories(fixture_);
+    model_ = (fixture_ / "model.npz").string();
+    const int lock = ::open((fixture_.string() + ".lock").c_str(), O_CREAT | O_RDWR, 0644);
+    ASSERT_GE(lock, 0);
+    ::flock(lock, LOCK_EX);
+    if (!fs::exists(fixture_ / "READY")) build_fixture();
+    ::flock(lock, LOCK_UN);
+    ::close(lock);
+    ASSERT_TRUE(fs::exists(fixture_ / "READY")) << "fixture build failed in " << fixture_;
+  }
+  static void build_fixture() {
+    const std::string d = fixture_.string();
+    for (const auto& e : fs::directory_iterator(fixture_.parent_path()))  // fixtures of older builds
+      if (e.path().filename().string().rfind("pipeline_fixture_", 0) == 0 && e.path() != fixture_ &&
+          e.path().string() != fixture_.string() + ".lock")
+        fs::remove_all(e.path());
     ASSERT_EQ(run_cli({"make-body-model", "--out", model_, "--seed", "0", "--quiet"}), 0);
     for (const auto& [name, seed] : {std::pair<std::string, std::string>{"a", "1"}, {"b", "2"}}) {
       ASSERT_EQ(run_cli({"make-subject", "--model", model_, "--out", d + "/subj_" + name, "--preset", "clothed", "--seed",
@@ -39,16 +68,22 @@ class Pipeline : public ::testing::Test {
                          "--preset", "tiny", "--quiet"}),
                 0);
     }
+    write_text_atomic(fixture_ / "READY", "");
   }
   static void TearDownTestSuite() {
     delete dir_;
     dir_ = nullptr;
   }
-  static fs::path path(const std::string& p) { return dir_->path() / p; }
+  static fs::path path(const std::string& p) {
+    const bool shared = p == "model.npz" || p.rfind("subj_", 0) == 0 || p.rfind("av_", 0) == 0;
+    return (shared ? fixture_ : dir_->path()) / p;
+  }
   static test::TempDir* dir_;
+  static fs::path fixture_;
   static std::string model_;
 };
 test::TempDir* Pipeline::dir_ = nullptr;
+fs::path Pipeline::fixture_;
 std::string Pipeline::model_;
 
 double mean_nn_distance(const MatX3f& from, const MatX3f& to) {
