@@ -102,7 +102,7 @@ int bench_kernels(const Args& args) {
   bool quick = false, skip_nets = false;
   int threads = 0;
   int64_t n = 51200, n_small = 2048;
-  app.add_flag("--quick", quick, "Fewer repetitions, 1-thread runs skipped (about a minute)");
+  app.add_flag("--quick", quick, "Fewer repetitions; no 1-thread runs; network steps at 8,192 points only");
   app.add_flag("--skip-nets", skip_nets, "Skip the network training steps");
   app.add_option("--points", n, "Points per set for KNN / Chamfer / EMD")->capture_default_str();
   app.add_option("--exact-points", n_small, "Set size for the exact EMD comparison")->capture_default_str();
@@ -118,6 +118,7 @@ int bench_kernels(const Args& args) {
   std::printf("spa bench kernels%s (N = %ld)\nmachine: %s\n\n", quick ? " --quick" : "", static_cast<long>(n),
               machine_line().c_str());
   Table table({"kernel", "size", "ours", "reference", "ratio (ref / ours)", "notes"});
+  table.stream_to(stderr);  // rows as they are measured; the markdown table at the end
 
   auto x = body_cloud(n, 1, 0.004);  // "prediction": independent sample, 4 mm jitter at 1 unit height
   auto y = body_cloud(n, 2, 0.0);    // "scan"
@@ -207,9 +208,27 @@ int bench_kernels(const Args& args) {
     table.add({"EMD ours, batch 8", fmt::format("8 x {} x {}", n, n), secs(tb.median_s), "-", "-",
                fmt::format("{} per frame", secs(tb.median_s / 8))});
   }
+  // --- EMD on a poorly matched pair, as a posed template early in training meets its target
+  // scan: y is the same body widened by 15 % and shifted 3 cm. Ours runs out of candidates and
+  // falls back to global searches; this is why training defaults to MSN's auction.
+  {
+    const int64_t nm = 4096;
+    auto xm = body_cloud(nm, 7, 0.0);
+    auto ym = body_cloud(nm, 8, 0.0) * torch::tensor({1.15f, 1.0f, 1.15f}) + torch::tensor({0.03f, 0.0f, 0.0f});
+    torch::Tensor po, pm;
+    geometry::EmdStats so;
+    auto to = time_it([&] { po = geometry::emd_assignment(xm, ym, geometry::EmdOptions{}, &so); }, quick ? 1 : 3);
+    auto tm = time_it([&] { pm = geometry::auction_msn(xm, ym, 0.002, 50); }, quick ? 1 : 3);
+    table.add({"EMD ours, mismatched sets", fmt::format("{} x {}", nm, nm), secs(to.median_s), secs(tm.median_s),
+               fmt::format("{:.3f}x", tm.median_s / to.median_s),
+               fmt::format("vs MSN port; mean distance ours {} vs MSN {} (MSN distinct {:.1f} %); {} global searches",
+                           f4(mean_dist(xm, ym, po)), f4(mean_dist(xm, ym, pm)),
+                           100 * geometry::distinct_fraction(pm, nm).item<double>(), so.fallback_searches)});
+  }
   // --- Network training steps (fwd + bwd + Adam), tuned allocator vs glibc fixed defaults.
   if (!skip_nets) {
-    for (int64_t pts : {int64_t(8192), n}) {
+    const std::vector<int64_t> sizes = quick ? std::vector<int64_t>{8192} : std::vector<int64_t>{8192, n};
+    for (int64_t pts : sizes) {
       auto xp = body_cloud(pts, 5, 0.0);
       auto cond = torch::randn({1, 73});
       nn::DeltaNet delta;

@@ -37,6 +37,16 @@ std::string Table::markdown() const {
   return s;
 }
 
+void Table::add(std::vector<std::string> row) {
+  if (stream_) {
+    std::string line = "  ";
+    for (size_t i = 0; i < row.size(); ++i) line += (i ? " | " : "") + row[i];
+    std::fprintf(stream_, "%s\n", line.c_str());
+    std::fflush(stream_);
+  }
+  rows_.push_back(std::move(row));
+}
+
 void Table::print() const { std::fputs(markdown().c_str(), stdout); }
 
 std::string machine_line() {

@@ -1,5 +1,6 @@
 // Timing and table helpers for the benchmark suites.
 #pragma once
+#include <cstdio>
 #include <chrono>
 #include <functional>
 #include <string>
@@ -19,13 +20,16 @@ Timing time_it(const std::function<void()>& fn, int reps, bool warmup = true);
 class Table {
  public:
   explicit Table(std::vector<std::string> header) : header_(std::move(header)) {}
-  void add(std::vector<std::string> row) { rows_.push_back(std::move(row)); }
+  // Rows are also printed as they come when streaming (long suites show progress).
+  void add(std::vector<std::string> row);
+  void stream_to(std::FILE* f) { stream_ = f; }
   std::string markdown() const;
   void print() const;
 
  private:
   std::vector<std::string> header_;
   std::vector<std::vector<std::string>> rows_;
+  std::FILE* stream_ = nullptr;
 };
 
 // One line naming the machine (CPU model, cores, threads in use) for BENCHMARKS.md.

@@ -46,7 +46,11 @@ struct TrainOptions {
   Json delta_net = Json::object();  // patch over nn::DeltaNetOptions (JSON keys of nn)
   Json lbs_net = Json::object();    // patch over nn::LbsNetOptions
   Json color = Json::object();      // patch over nn::ColorAutoencoderOptions
-  Json emd = Json::object();        // patch over geometry::EmdOptions
+  // Patch over geometry::EmdOptions. MSN's auction by default ((ref)'s choice): ours is near-exact
+  // on well-matched sets but, on a posed template still far from its target (early training,
+  // clothes), runs dry of candidates and costs ~3 s per step at 2 x 4,096 points vs milliseconds
+  // (docs/BENCHMARKS.md, "EMD inside training"). {"method": "auction"} selects ours.
+  Json emd = Json{{"method", "msn"}};
 
   // Semantic transfer (section 6).
   int64_t semantic_points = 8192;  // the avatar's N
