@@ -68,13 +68,15 @@ int verb_demo(const Args& args) {
     return a;
   };
 
-  // bob (the try-on donor) wears the loose preset (skirt, hair), so the swap is visible.
+  // bob (the try-on donor) is another seed of the clothed preset: other colours, patterns and
+  // shape. (The loose preset's skirt is a shell away from the legs that the body-model samples of
+  // the semantic stage cover poorly at the demo's sizes; see the README.)
   const std::vector<DemoStep> steps = {
       {"synthetic SMPL-X-format body model", model, {"make-body-model", "--out", model, "--seed", "0"}},
       {"clothed subject 'alice' (shirt, trousers)", alice + "/subject.json",
        with_common({"make-subject", "--model", model, "--out", alice, "--preset", "clothed", "--seed", "1"})},
-      {"clothed subject 'bob' (shirt, skirt, hair)", bob + "/subject.json",
-       with_common({"make-subject", "--model", model, "--out", bob, "--preset", "clothed-loose", "--seed", "2"})},
+      {"clothed subject 'bob'", bob + "/subject.json",
+       with_common({"make-subject", "--model", model, "--out", bob, "--preset", "clothed", "--seed", "2"})},
       {"render alice's first training scan", r + "/subject.png",
        {"render", "--mesh", alice + "/train/Take1/meshes_ply/mesh-f00001.ply", "--out", r + "/subject.png",
         "--turntable", "4", "--size", "320x480"}},
