@@ -26,7 +26,7 @@ int bench_animate(const Args& args) {
   SPA_CHECK(fs::exists(avatar_dir), "bench animate: avatar '{}' not found; run `spa demo` first or pass --avatar",
             avatar_dir.string());
   const auto avatar = pipeline::load_avatar_any(avatar_dir);
-  const auto model = body::SmplxModel::load(avatar.model_path());
+  const auto model = avatar.load_body_model();
   pipeline::FrameRange range;
   range.last = frames;
   const auto motion_frames = pipeline::load_motion(motion, model, range);

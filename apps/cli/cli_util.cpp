@@ -36,9 +36,5 @@ std::optional<int> parse_args(CLI::App& app, const std::vector<std::string>& arg
   return std::nullopt;
 }
 
-int not_built(const std::string& verb, int issue) {
-  std::fprintf(stderr, "spa %s: not built yet (issue #%d)\n", verb.c_str(), issue);
-  return 2;
-}
 
 }  // namespace spa::cli

@@ -38,9 +38,7 @@ int verb_animate(const Args& args) {
   apply_common_options(common);
 
   const auto avatar = pipeline::load_avatar_any(avatar_dir);
-  if (model_path.empty()) model_path = avatar.model_path();
-  SPA_CHECK(!model_path.empty(), "the avatar does not record its body model; pass --model");
-  const auto model = body::SmplxModel::load(model_path);
+  const auto model = avatar.load_body_model(model_path);
   if (!export_format.empty()) {
     SPA_CHECK(export_format == "glb", "--export: unknown format '{}'; valid: glb", export_format);
     pipeline::export_avatar_glb(avatar, model, out / "avatar.glb", {});

@@ -36,10 +36,7 @@ int verb_eval(const Args& args) {
   apply_common_options(common);
 
   const auto avatar = pipeline::load_avatar_any(avatar_dir);
-  if (model_path.empty()) model_path = avatar.model_path();
-  SPA_CHECK(!model_path.empty(), "the avatar does not record its body model; pass --model");
-  const auto model = body::SmplxModel::load(model_path);
-  for (const auto& c : avatar.components) c.geometry->body.check_matches(avatar::BodyFingerprint::of(model), avatar_dir.string());
+  const auto model = avatar.load_body_model(model_path);
   const auto subject = data::open_xhumans(subject_dir);
   pipeline::EvalOptions opts;
   opts.split = split;

@@ -30,6 +30,15 @@ void copy_avatar(const fs::path& from, const fs::path& to) {
 
 }  // namespace
 
+body::SmplxModel CompositeAvatar::load_body_model(const fs::path& model_path) const {
+  const fs::path path = model_path.empty() ? this->model_path() : model_path;
+  SPA_CHECK(!path.empty(), "{}: the avatar does not record its body model; pass --model", root.string());
+  auto model = body::SmplxModel::load(path);
+  const auto fingerprint = avatar::BodyFingerprint::of(model);
+  for (const auto& c : components) c.geometry->body.check_matches(fingerprint, root.string());
+  return model;
+}
+
 fs::path CompositeAvatar::model_path() const {
   SPA_CHECK(!components.empty(), "avatar '{}' has no components", root.string());
   return json_get<std::string>(components.front().geometry->config, "model", "");

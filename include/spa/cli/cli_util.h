@@ -21,7 +21,5 @@ void apply_common_options(const CommonOptions& options);
 // 2, with the message printed), or nullopt to continue.
 std::optional<int> parse_args(CLI::App& app, const std::vector<std::string>& args);
 
-// Prints "spa VERB: not built yet (issue #N)" and returns 2.
-int not_built(const std::string& verb, int issue);
 
 }  // namespace spa::cli

@@ -36,6 +36,9 @@ struct CompositeAvatar {
   // The body model path recorded at training time (config "model"), for verbs without --model.
   fs::path model_path() const;
   int64_t num_points() const;
+  // Loads `model_path` (empty: the recorded one) and checks it against every component's body
+  // fingerprint: a clear error, before any work, when the avatar was trained on another model.
+  body::SmplxModel load_body_model(const fs::path& model_path = {}) const;
 };
 
 // Loads a plain avatar folder (avatar.json) or a composed one (composition.json).
