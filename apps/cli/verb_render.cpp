@@ -10,6 +10,8 @@
 #include "spa/core/log.h"
 #include "spa/io/image_io.h"
 #include "spa/io/mesh_io.h"
+#include "spa/pipeline/animate.h"
+#include "spa/pipeline/motion_source.h"
 #include "spa/render/renderer.h"
 
 namespace spa::cli {
@@ -28,17 +30,60 @@ void parse_size(const std::string& s, int* w, int* h) {
   }
   SPA_CHECK(*w > 0 && *h > 0, "--size: width and height must be positive, got '{}'", s);
 }
+// The avatar's template pose (the frame it was trained from, translation removed): what
+// `render --avatar` shows without --motion.
+body::SmplxParams template_params(const pipeline::CompositeAvatar& avatar, const body::SmplxModel& model) {
+  const auto& a = *avatar.components.front().geometry;
+  auto p = body::SmplxParams::zeros(1, model.num_betas(), model.num_expression());
+  p.betas = a.mean_betas.to(torch::kCPU, torch::kFloat32).reshape({1, -1});
+  if (a.template_body_pose.defined()) p.body_pose = a.template_body_pose.to(torch::kCPU, torch::kFloat32).reshape({1, 63});
+  if (a.template_expression.defined())
+    p.expression = a.template_expression.to(torch::kCPU, torch::kFloat32).reshape({1, -1});
+  return p;
+}
+
+// A posed avatar as a mesh (vertex colours; --color labels: its posed points by part).
+Mesh posed_avatar_mesh(const fs::path& avatar_dir, const fs::path& model_path, const std::string& motion, int frame,
+                       const std::string& color) {
+  const auto avatar = pipeline::load_avatar_any(avatar_dir);
+  const auto model = avatar.load_body_model(model_path);
+  body::SmplxParams params;
+  if (motion.empty()) {
+    params = template_params(avatar, model);
+  } else {
+    const auto frames = pipeline::load_motion(motion, model);
+    SPA_CHECK(frame >= 0 && frame < static_cast<int>(frames.size()), "--frame {} is out of range: {} has {} frames",
+              frame, motion, frames.size());
+    params = frames[static_cast<size_t>(frame)].params;
+  }
+  if (color == "labels") {
+    const auto posed = pipeline::pose_composite(avatar, model, params);
+    Mesh m;
+    m.vertices = posed.points;
+    m.normals = posed.normals;
+    m.labels = posed.labels;
+    return m;
+  }
+  return pipeline::animate_frame(avatar, model, params, {});
+}
+
 }  // namespace
 
 int verb_render(const Args& args) {
   CLI::App app{"Render a mesh or a point cloud to PNG (CPU ray casting with Embree).", "spa render"};
-  std::string mesh_path, points_path, compare_path, out, size = "512x512";
+  std::string mesh_path, points_path, compare_path, out, size = "512x512", avatar_dir, motion, model_path;
+  int frame = 0;
   render::RenderOptions ro;
   int turntable = 0, columns = 0;
   CommonOptions common;
   auto* mesh_opt = app.add_option("--mesh", mesh_path, "Mesh to render (.ply, .obj)");
   auto* points_opt = app.add_option("--points", points_path, "Point cloud to render (.ply; faces are ignored)");
+  auto* avatar_opt = app.add_option("--avatar", avatar_dir, "Avatar folder to pose, mesh and render");
   mesh_opt->excludes(points_opt);
+  avatar_opt->excludes(mesh_opt)->excludes(points_opt);
+  app.add_option("--motion", motion, "--avatar: motion source (take folder, AMASS .npz, params file); default: its template pose");
+  app.add_option("--frame", frame, "--avatar: frame index within --motion")->capture_default_str();
+  app.add_option("--model", model_path, "--avatar: SMPL-X model file (default: the one it was trained with)");
   app.add_option("--compare", compare_path,
                  "Ground truth to show beside the input (same camera), captioned 'prediction' | 'ground truth'");
   app.add_option("--out", out, "Output PNG")->required();
@@ -58,12 +103,12 @@ int verb_render(const Args& args) {
       "Examples:\n"
       "  spa render --mesh scan.ply --out scan.png --color labels --turntable 8\n"
       "  spa render --mesh pred.ply --compare gt/canonical_scan.ply --out compare.png\n"
-      "The --avatar AVATAR [--motion SRC] form (render a posed avatar) is added by the animation\n"
-      "area (issue #6) on top of this verb.");
+      "  spa render --avatar avatar --motion subj/test/Take1 --frame 3 --out posed.png --turntable 4\n"
+      "  spa render --avatar avatar --out parts.png --color labels");
   if (auto rc = parse_args(app, args)) return *rc;
   apply_common_options(common);
-  if (mesh_path.empty() && points_path.empty()) {
-    std::fprintf(stderr, "spa render: give --mesh FILE or --points FILE\nRun 'spa render --help' for usage.\n");
+  if (mesh_path.empty() && points_path.empty() && avatar_dir.empty()) {
+    std::fprintf(stderr, "spa render: give --mesh FILE, --points FILE or --avatar DIR\nRun 'spa render --help' for usage.\n");
     return 2;
   }
   if (turntable < 0 || columns < 0) {
@@ -72,9 +117,10 @@ int verb_render(const Args& args) {
   }
   parse_size(size, &ro.width, &ro.height);
 
-  const bool as_points = !points_path.empty();
-  const std::string input = as_points ? points_path : mesh_path;
-  Mesh mesh = io::read_mesh(input);
+  const bool from_avatar = !avatar_dir.empty();
+  const bool as_points = !points_path.empty() || (from_avatar && ro.color == "labels");
+  const std::string input = from_avatar ? avatar_dir : !points_path.empty() ? points_path : mesh_path;
+  Mesh mesh = from_avatar ? posed_avatar_mesh(avatar_dir, model_path, motion, frame, ro.color) : io::read_mesh(input);
   if (as_points) mesh.faces.resize(0, 3);
   SPA_CHECK(as_points || mesh.num_faces() > 0, "{}: the mesh has no faces; render it with --points {}", input, input);
   auto draw = [&](const Mesh& m, const render::RenderOptions& o) {

@@ -15,6 +15,7 @@
 #include "spa/data/xhumans.h"
 #include "spa/eval/surface_metrics.h"
 #include "spa/export/gltf_export.h"
+#include "spa/io/image_io.h"
 #include "spa/io/mesh_io.h"
 #include "spa/pipeline/animate.h"
 #include "spa/pipeline/composite_avatar.h"
@@ -120,6 +121,26 @@ TEST_F(Pipeline, AnimateTrainingPosesReproducesScans) {
   EXPECT_GT(ours.iou, 0.7);
   RecordProperty("cd_avatar_mm", std::to_string(ours.cd_mm));
   RecordProperty("cd_body_mm", std::to_string(bare.cd_mm));
+}
+
+TEST_F(Pipeline, RenderVerbPosesAnAvatar) {
+  // Template pose (no motion), then a test frame by part labels; both must draw the figure.
+  const std::string a = path("av_a").string(), take = (path("subj_a") / "test" / "Take1").string();
+  ASSERT_EQ(run_cli({"render", "--avatar", a, "--out", path("r0.png").string(), "--size", "64x96", "--quiet"}), 0);
+  ASSERT_EQ(run_cli({"render", "--avatar", a, "--motion", take, "--frame", "1", "--color", "labels", "--out",
+                     path("r1.png").string(), "--size", "64x96", "--quiet"}),
+            0);
+  for (const char* f : {"r0.png", "r1.png"}) {
+    const Image im = io::read_image(path(f));
+    ASSERT_EQ(im.width, 64);
+    int64_t fg = 0;  // pixels that differ from the top-left (background) pixel
+    for (int64_t i = 0; i < static_cast<int64_t>(im.pixels.size()); i += im.channels)
+      fg += im.pixels[static_cast<size_t>(i)] != im.pixels[0] || im.pixels[static_cast<size_t>(i) + 1] != im.pixels[1];
+    EXPECT_GT(fg, 64 * 96 / 20) << f;
+  }
+  EXPECT_EQ(run_cli({"render", "--avatar", a, "--motion", take, "--frame", "99", "--out", path("r2.png").string(),
+                     "--quiet"}),
+            1);
 }
 
 TEST_F(Pipeline, AnimateVerbWritesMeshesForATake) {
