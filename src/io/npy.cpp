@@ -219,6 +219,9 @@ DtypeInfo dtype_info(const std::string& descr) {
   if (p >= descr.size()) return d;
   d.kind = descr[p];
   const std::string sz = descr.substr(p + 1);
+  // '=' is native; '|' (not applicable) never swaps.
+  const bool native_le = host_little_endian();
+  const bool le = order == '<' || ((order == '=' || order == '|') && native_le);
   if (d.kind == 'O') {
     d.valid = (sz.empty() || sz == "8" || sz == "4");
     d.size = 8;
@@ -229,13 +232,11 @@ DtypeInfo dtype_info(const std::string& descr) {
     const size_t chars = std::stoul(sz);
     d.size = chars * (d.kind == 'U' ? 4 : 1);
     d.valid = chars > 0;
-    d.swap = d.kind == 'U' && ((order == '>') == host_little_endian()) && order != '|' && order != '=';
+    d.swap = d.kind == 'U' && le != native_le;
     return d;
   }
   if (sz != "1" && sz != "2" && sz != "4" && sz != "8") return d;
   d.size = static_cast<size_t>(sz[0] - '0');
-  const bool native_le = host_little_endian();
-  const bool le = order == '<' || (order == '=' && native_le) || order == '|';
   d.swap = d.size > 1 && (le != native_le);
   if (order == '|' && d.size > 1) return d;  // '|' (not applicable) only for one-byte types
   if (d.kind == 'f') d.valid = d.size == 4 || d.size == 8;

@@ -63,10 +63,11 @@ TrainResult train(const fs::path& out, const TrainOptions& o, bool resume = fals
   return train_avatar(world().model, r, o);
 }
 
-// Mean point-to-scan CD (mm) of an avatar's posed points over the train frames.
-double train_cd(const avatar::Avatar& a) {
+// Point metrics of an avatar's posed points (and of the posed body alone) over the train frames,
+// both sides at the avatar's density.
+SplitMetrics train_metrics(const avatar::Avatar& a) {
   const auto sub = data::open_xhumans(world().subject);
-  return evaluate_split(a, world().model, sub.train, {a.num_points(), 0, 0}).avatar.cd_mm;
+  return evaluate_split(a, world().model, sub.train, {a.num_points(), 0, 0});
 }
 
 // The shared trained avatar (trained once for the tests that only read it).
@@ -86,11 +87,11 @@ TEST(Train, TinyRunLearnsTheScans) {
   torch::manual_seed(123);
   init.delta_net = nn::DeltaNet(a.delta_net_options);
   init.lbs_net = nn::LbsNet(a.lbs_net_options, a.lbs_parents);
-  const double cd_trained = train_cd(a), cd_init = train_cd(init);
-  // Both sides at the avatar's density (1,024 points leave a sampling floor of ~10 mm); the bar
-  // that matters is the posed body model alone, which cannot explain the garments.
-  const auto sub = data::open_xhumans(world().subject);
-  const double cd_body = evaluate_split(a, world().model, sub.train, {a.num_points(), 0, 0}).body.cd_mm;
+  // At 2,048 points the sampling floor is several mm; the bar that matters is the posed body
+  // model alone, which cannot explain the garments.
+  const SplitMetrics trained_m = train_metrics(a);
+  const double cd_trained = trained_m.avatar.cd_mm, cd_body = trained_m.body.cd_mm;
+  const double cd_init = train_metrics(init).avatar.cd_mm;
   EXPECT_LT(cd_trained * 2, cd_init) << "trained " << cd_trained << " mm, untrained " << cd_init << " mm";
   EXPECT_LT(cd_trained, cd_body) << "trained " << cd_trained << " mm, SMPL-X body " << cd_body << " mm";
 }
