@@ -7,6 +7,7 @@
 #include "spa/nn/module_io.h"
 #include "spa/avatar/shape_str.h"
 #include "spa/core/error.h"
+#include "spa/core/hash.h"
 #include "spa/core/log.h"
 #include "spa/io/npy_torch.h"
 #include "spa/io/npz.h"
@@ -17,16 +18,6 @@
 
 namespace spa::avatar {
 
-std::string fnv1a_hex(const void* data, size_t size) {
-  uint64_t h = 1469598103934665603ull;
-  const auto* p = static_cast<const uint8_t*>(data);
-  for (size_t i = 0; i < size; ++i) {
-    h ^= p[i];
-    h *= 1099511628211ull;
-  }
-  return fmt::format("{:016x}", h);
-}
-
 // ---------------------------------------------------------------------------------------------
 BodyFingerprint BodyFingerprint::of(const body::SmplxModel& model) {
   BodyFingerprint f;
@@ -35,14 +26,8 @@ BodyFingerprint BodyFingerprint::of(const body::SmplxModel& model) {
   f.num_joints = model.num_joints();
   f.num_betas = model.num_betas();
   f.num_expression = model.num_expression();
-  const auto vt = model.v_template().detach().to(torch::kCPU, torch::kFloat32).contiguous();
-  f.v_template_hash = fnv1a_hex(vt.data_ptr<float>(), sizeof(float) * vt.numel());
-  // Shape space and joint regressor: they decide the bone transforms an avatar is posed with, and
-  // models of one topology (e.g. synthetic models of different seeds) share v_template.
-  const auto sd = model.shapedirs().detach().to(torch::kCPU, torch::kFloat32).contiguous();
-  const auto jr = model.J_regressor().detach().to(torch::kCPU, torch::kFloat32).contiguous();
-  f.shape_hash = fnv1a_hex(sd.data_ptr<float>(), sizeof(float) * sd.numel()) +
-                 fnv1a_hex(jr.data_ptr<float>(), sizeof(float) * jr.numel());
+  f.v_template_hash = model.v_template_hash();
+  f.shape_hash = model.shape_hash();
   return f;
 }
 

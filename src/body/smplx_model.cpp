@@ -7,6 +7,7 @@
 #include "spa/body/parts.h"
 #include "spa/body/rotation.h"
 #include "spa/core/error.h"
+#include "spa/core/hash.h"
 #include "spa/core/log.h"
 #include "spa/core/torch_eigen.h"
 
@@ -193,6 +194,12 @@ SmplxModel SmplxModel::from_arrays(const SmplxArrays& arrays, const std::string&
   auto wf = m.weights_.contiguous();
   std::memcpy(wm.data(), wf.data_ptr<float>(), sizeof(float) * V * J);
   m.vertex_parts_ = vertex_parts_from_weights(wm);
+  auto hash_of = [](const torch::Tensor& t) {
+    const auto c = t.detach().to(torch::kCPU, torch::kFloat32).contiguous();
+    return fnv1a_hex(c.data_ptr<float>(), sizeof(float) * static_cast<size_t>(c.numel()));
+  };
+  m.v_template_hash_ = hash_of(m.v_template_);
+  m.shape_hash_ = hash_of(m.shapedirs()) + hash_of(m.J_regressor_);
   return m;
 }
 

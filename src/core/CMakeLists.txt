@@ -1,6 +1,7 @@
 target_sources(spa_core PRIVATE
   error.cpp
   fs.cpp
+  hash.cpp
   json.cpp
   log.cpp
   mesh.cpp

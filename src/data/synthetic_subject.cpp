@@ -35,9 +35,9 @@ std::vector<std::string> split_csv(const std::string& s) {
 
 std::string frame_name(int f) { return fmt::format("{:05d}", f); }
 
-// Keeps `keep` faces of (V, F) and drops vertices no face uses; remap[old] = new or -1.
-// Drops the faces not kept and the vertices no kept face uses. Kept vertices keep their relative
-// order, so that a scan without holes has exactly the canonical vertex order (gt/ labels apply).
+// Drops the faces not kept and the vertices no kept face uses; remap[old] = new or -1. Kept
+// vertices keep their relative order, so that a scan without holes has exactly the canonical
+// vertex order (gt/ labels apply).
 void compact(const MatX3i& faces, const std::vector<char>& keep, int64_t nv, MatX3i& out_faces, std::vector<int>& remap,
              std::vector<int>& kept_faces) {
   remap.assign(static_cast<size_t>(nv), -1);

@@ -100,7 +100,4 @@ class Avatar {
 // Tensors of one network from an npz map: keys "<prefix><name>" -> name.
 nn::TensorMap module_arrays(const io::NpzMap& arrays, const std::string& prefix);
 
-// FNV-1a 64-bit hash of raw bytes, as 16 hex digits (used for fingerprints and file checks).
-std::string fnv1a_hex(const void* data, size_t size);
-
 }  // namespace spa::avatar

@@ -122,9 +122,14 @@ class SmplxModel {
   Mesh template_mesh() const;
   torch::Device device() const { return v_template_.device(); }
   void to(torch::Device device);
+  // Content hashes (core/hash.h) computed once at load, for avatars to recognise their model:
+  // of the float32 v_template, and of shapedirs + J_regressor (models of one topology, e.g.
+  // synthetic models of different seeds, share v_template).
+  const std::string& v_template_hash() const { return v_template_hash_; }
+  const std::string& shape_hash() const { return shape_hash_; }
 
  private:
-  std::string source_, layout_;
+  std::string source_, layout_, v_template_hash_, shape_hash_;
   torch::Tensor v_template_, faces_, weights_, posedirs_, J_regressor_;
   torch::Tensor shape_basis_, expr_basis_;                // [ns,V*3], [nx,V*3]: shapedirs as multiplied
   torch::Tensor J_template_, J_shape_basis_, J_expr_basis_;  // [55,3], [ns,165], [nx,165]: J_regressor folded in
