@@ -12,6 +12,7 @@
 #include "spa/core/log.h"
 #include "spa/core/runtime.h"
 #include "spa/geometry/emd.h"
+#include "spa/geometry/emd_json.h"
 #include "spa/geometry/knn.h"
 #include "spa/losses/chamfer.h"
 #include "spa/losses/emd_loss.h"
@@ -107,6 +108,11 @@ int bench_kernels(const Args& args) {
   app.add_option("--points", n, "Points per set for KNN / Chamfer / EMD")->capture_default_str();
   app.add_option("--exact-points", n_small, "Set size for the exact EMD comparison")->capture_default_str();
   app.add_option("--threads", threads, "LibTorch threads (0 = all cores)");
+  std::string emd_json = "{}";
+  bool emd_only = false;
+  app.add_option("--emd", emd_json, "Our auction's settings as JSON, e.g. '{\"eps_final\":0.01}' (geometry/emd.h)")
+      ->capture_default_str();
+  app.add_flag("--emd-only", emd_only, "Only the EMD rows (solver design sweeps)");
   std::vector<std::string> reversed(args.rbegin(), args.rend());
   try {
     app.parse(reversed);
@@ -114,6 +120,13 @@ int bench_kernels(const Args& args) {
     return app.exit(e);
   }
   configure_runtime({threads});
+  Json emd_cfg;
+  try {
+    emd_cfg = Json::parse(emd_json);
+  } catch (const std::exception& e) {
+    SPA_THROW("bench kernels: --emd is not valid JSON ({}): {}", emd_json, e.what());
+  }
+  const geometry::EmdOptions ours_opts = geometry::emd_options_from_json(emd_cfg);
   const int reps = quick ? 3 : 7;
   std::printf("spa bench kernels%s (N = %ld)\nmachine: %s\n\n", quick ? " --quick" : "", static_cast<long>(n),
               machine_line().c_str());
@@ -124,7 +137,7 @@ int bench_kernels(const Args& args) {
   auto y = body_cloud(n, 2, 0.0);    // "scan"
 
   // --- KNN: KD-tree 1-NN both ways (2 builds + queries) vs brute force on a query subsample.
-  {
+  if (!emd_only) {
     auto t = time_it(
         [&] {
           geometry::knn_indices(x, y, 1);
@@ -144,7 +157,7 @@ int bench_kernels(const Args& args) {
     table.add({"KNN 16-NN, one direction", fmt::format("{} x {}", n, n), secs(t16.median_s), "-", "-", "tree build + queries"});
   }
   // --- Chamfer: forward + backward at N; value vs brute force at 8,192 (both timed).
-  {
+  if (!emd_only) {
     auto xg = x.clone().requires_grad_(true);
     auto t = time_it(
         [&] {
@@ -169,7 +182,7 @@ int bench_kernels(const Args& args) {
     geometry::EmdStats se;
     auto te = time_it([&] { pe = geometry::exact_assignment(xs, ys, "euclidean", &se); }, 1, false);
     const double exact = mean_dist(xs, ys, pe);
-    auto to = time_it([&] { po = geometry::emd_assignment(xs, ys); }, reps);
+    auto to = time_it([&] { po = geometry::emd_assignment(xs, ys, ours_opts); }, reps);
     auto tm = time_it([&] { pm = geometry::auction_msn(xs, ys, 0.002, 50); }, reps);
     auto row = [&](const std::string& name, const torch::Tensor& phi, const Timing& tt) {
       table.add({name, fmt::format("{} x {}", n_small, n_small), secs(tt.median_s), secs(te.median_s),
@@ -186,7 +199,7 @@ int bench_kernels(const Args& args) {
   {
     torch::Tensor po, pm;
     geometry::EmdStats so, sm;
-    geometry::EmdOptions o;
+    geometry::EmdOptions o = ours_opts;
     auto to = time_it([&] { po = geometry::emd_assignment(x, y, o, &so); }, reps);
     o.dual_bound = true;
     geometry::EmdStats sb;
@@ -204,7 +217,7 @@ int bench_kernels(const Args& args) {
                            100 * geometry::distinct_fraction(pm, n).item<double>(), f4(msn / sb.lower_bound))});
     // batch of 8 frames (the (ref) batch), items in parallel
     auto xb = x.expand({8, n, 3}).contiguous(), yb = y.expand({8, n, 3}).contiguous();
-    auto tb = time_it([&] { geometry::emd_assignment(xb, yb); }, 1);
+    auto tb = time_it([&] { geometry::emd_assignment(xb, yb, ours_opts); }, 1);
     table.add({"EMD ours, batch 8", fmt::format("8 x {} x {}", n, n), secs(tb.median_s), "-", "-",
                fmt::format("{} per frame", secs(tb.median_s / 8))});
   }
@@ -217,7 +230,7 @@ int bench_kernels(const Args& args) {
     auto ym = body_cloud(nm, 8, 0.0) * torch::tensor({1.15f, 1.0f, 1.15f}) + torch::tensor({0.03f, 0.0f, 0.0f});
     torch::Tensor po, pm;
     geometry::EmdStats so;
-    auto to = time_it([&] { po = geometry::emd_assignment(xm, ym, geometry::EmdOptions{}, &so); }, quick ? 1 : 3);
+    auto to = time_it([&] { po = geometry::emd_assignment(xm, ym, ours_opts, &so); }, quick ? 1 : 3);
     auto tm = time_it([&] { pm = geometry::auction_msn(xm, ym, 0.002, 50); }, quick ? 1 : 3);
     table.add({"EMD ours, mismatched sets", fmt::format("{} x {}", nm, nm), secs(to.median_s), secs(tm.median_s),
                fmt::format("{:.3f}x", tm.median_s / to.median_s),
@@ -226,7 +239,7 @@ int bench_kernels(const Args& args) {
                            100 * geometry::distinct_fraction(pm, nm).item<double>(), so.fallback_searches)});
   }
   // --- Network training steps (fwd + bwd + Adam), tuned allocator vs glibc fixed defaults.
-  if (!skip_nets) {
+  if (!skip_nets && !emd_only) {
     const std::vector<int64_t> sizes = quick ? std::vector<int64_t>{8192} : std::vector<int64_t>{8192, n};
     for (int64_t pts : sizes) {
       auto xp = body_cloud(pts, 5, 0.0);

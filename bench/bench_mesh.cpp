@@ -1,6 +1,9 @@
 // spa bench mesh: our spectral mesher vs Open3D's screened Poisson (depth 8 and 9) on the same
 // oriented points: time, peak heap, vertices, Chamfer and normal consistency to ground truth,
-// topology, and ratios against Open3D depth 9 (issue #7).
+// topology, and ratios against Open3D depth 9 (issue #7). Inputs: the synthetic mannequin always;
+// with --subject, points sampled on a test scan; with --avatar too, the avatar's posed points at that
+// frame (both against the scan). Each case also reports the physical floor: reading the points and
+// writing the mesh as binary PLY.
 #include <fmt/format.h>
 
 #include <cstdio>
@@ -10,9 +13,14 @@
 #include "bench_util.h"
 #include "spa/cli/cli_util.h"
 #include "spa/core/log.h"
+#include "spa/core/stopwatch.h"
+#include "spa/data/sampling.h"
+#include "spa/data/xhumans.h"
+#include "spa/io/mesh_io.h"
 #include "spa/mesh/analytic_shapes.h"
 #include "spa/mesh/mesh_checks.h"
 #include "spa/mesh/mesher.h"
+#include "spa/pipeline/composite_avatar.h"
 
 namespace spa::bench {
 namespace {
@@ -77,6 +85,28 @@ void run_case(const Case& c, const std::vector<Run>& runs, int64_t metric_sample
     if (r.stats.grid[0]) std::printf(" grid %dx%dx%d, voxel %.2f mm", r.stats.grid[0], r.stats.grid[1], r.stats.grid[2], 1e3 * r.stats.voxel_size);
     std::printf("\n");
   }
+  // The physical floor: what any mesher pays to read these points and write its mesh (binary PLY,
+  // the animate verb's formats), measured on ours' output.
+  const fs::path tmp = fs::temp_directory_path() / fmt::format("spa_bench_mesh_{}", ::getpid());
+  fs::create_directories(tmp);
+  Mesh pts;
+  pts.vertices = c.points;
+  pts.normals = c.normals;
+  io::write_mesh(tmp / "points.ply", pts);
+  auto t0 = Clock::now();
+  const Mesh back = io::read_mesh(tmp / "points.ply");
+  const double read_s = since(t0);
+  t0 = Clock::now();
+  io::write_mesh(tmp / "mesh.ply", rows.front().m);
+  const double write_s = since(t0);
+  std::error_code ec;
+  fs::remove_all(tmp, ec);
+  SPA_CHECK(back.num_vertices() == c.points.rows(), "bench mesh: points PLY round trip lost points");
+  std::printf("- floor (binary PLY, same points): read %ld points %.4f s, write %s's mesh (%ld vertices) %.4f s; "
+              "total %.4f s = %.1f %% of %s's time\n",
+              long(c.points.rows()), read_s, rows.front().label.c_str(), long(rows.front().m.num_vertices()), write_s,
+              read_s + write_s, 100 * (read_s + write_s) / rows.front().seconds, rows.front().label.c_str());
+  std::fflush(stdout);
 }
 
 }  // namespace
@@ -91,13 +121,22 @@ int bench_mesh(const Args& args) {
   std::vector<int> sweep;
   std::vector<double> sigmas;
   bool skip_open3d = false;
+  std::string subject_dir, avatar_dir, model_path;
+  int frame = 0;
   app.add_option("--n", n, "points sampled from each synthetic ground truth")->capture_default_str();
   app.add_option("--reps", reps, "repetitions of our mesher (median reported); Open3D runs once")->capture_default_str();
   app.add_option("--metric-samples", metric_samples, "area samples per mesh for CD / NC")->capture_default_str();
   app.add_option("--sweep", sweep, "also run ours at these resolutions (cells along the longest side)");
   app.add_option("--sigma", sigmas, "also run ours with these Gaussian widths (voxels)");
   app.add_flag("--no-open3d", skip_open3d, "skip Open3D (design sweeps); ratios are then against the last row");
+  app.add_option("--subject", subject_dir, "also: points sampled on a test scan of this subject (X-Humans layout)");
+  app.add_option("--avatar", avatar_dir, "also: this avatar's posed points at that frame (needs --subject)");
+  app.add_option("--model", model_path, "SMPL-X model (default: the avatar's; needed with --subject alone)");
+  app.add_option("--frame", frame, "index of the test frame used by --subject / --avatar")->capture_default_str();
   if (auto rc = cli::parse_args(app, args)) return *rc;
+  SPA_CHECK(avatar_dir.empty() || !subject_dir.empty(), "bench mesh: --avatar needs --subject (the ground-truth scans)");
+  SPA_CHECK(subject_dir.empty() || !avatar_dir.empty() || !model_path.empty(),
+            "bench mesh: --subject without --avatar needs --model (to read the frames' SMPL-X fits)");
   cli::apply_common_options(common);
 
   std::printf("## spa bench mesh\n\n%s\n", machine_line().c_str());
@@ -108,6 +147,37 @@ int bench_mesh(const Args& args) {
     c.gt = mesh::mesh_analytic_shape(mesh::make_analytic_shape("mannequin"), 0.002);
     mesh::sample_mesh_surface(c.gt, n, 11, &c.points, &c.normals);
     cases.push_back(std::move(c));
+  }
+  if (!subject_dir.empty()) {
+    std::optional<pipeline::CompositeAvatar> avatar;
+    if (!avatar_dir.empty()) avatar = pipeline::load_avatar_any(avatar_dir);
+    const auto model = avatar ? avatar->load_body_model(model_path) : body::SmplxModel::load(model_path);
+    const auto subject = data::open_xhumans(subject_dir);
+    SPA_CHECK(frame >= 0 && frame < static_cast<int>(subject.test.size()),
+              "bench mesh: --frame {} is out of range: {} has {} test frames", frame, subject_dir, subject.test.size());
+    const auto& ref = subject.test[static_cast<size_t>(frame)];
+    const data::ScanFrame f = data::load_frame(ref, model);
+    Mesh gt = f.scan;
+    gt.normals.resize(0, 3);
+    Case scan;
+    scan.name = fmt::format("test scan {}/{} of {} ({} faces): {} area-weighted samples with the scan's normals",
+                            ref.take, ref.frame_id, subject_dir, f.scan.num_faces(), n);
+    const auto samples = data::sample_surface(f.scan, n, 11);
+    scan.points = samples.points;
+    scan.normals = samples.normals;
+    scan.gt = gt;
+    cases.push_back(std::move(scan));
+    if (avatar) {
+      torch::NoGradGuard no_grad;
+      const auto posed = pipeline::pose_composite(*avatar, model, f.params);
+      Case a;
+      a.name = fmt::format("avatar {} posed at test frame {}/{}: its {} points, against the scan", avatar_dir, ref.take,
+                           ref.frame_id, posed.points.rows());
+      a.points = posed.points;
+      a.normals = posed.normals;
+      a.gt = gt;
+      cases.push_back(std::move(a));
+    }
   }
   std::vector<Run> runs;
   runs.push_back({"ours (spectral, auto)", {}, reps});

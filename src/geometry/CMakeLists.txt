@@ -2,4 +2,6 @@
 target_sources(spa_core PRIVATE
   ${CMAKE_CURRENT_SOURCE_DIR}/knn.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/emd.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/emd_json.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/priced_kd_tree.cpp
 )

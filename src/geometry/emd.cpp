@@ -14,6 +14,7 @@
 #include "nanoflann_tree.h"
 #include "spa/core/error.h"
 #include "spa/geometry/knn.h"
+#include "spa/geometry/priced_kd_tree.h"
 
 namespace spa::geometry {
 
@@ -143,6 +144,26 @@ bool best_two(const KdTree& tree, const Candidates& c, const float* xi, int64_t 
   return global;
 }
 
+// Best two of a bidder's candidate list at the current prices (slots; the priced tree's prices).
+PricedKdTree::BestTwo list_best_two(const Candidates& c, int64_t i, const std::vector<double>& price) {
+  PricedKdTree::BestTwo b;
+  const int32_t* id = c.idx.data() + i * c.K;
+  const float* cc = c.cost.data() + i * c.K;
+  for (int k = 0; k < c.K; ++k) {
+    const double t = cc[k] + price[id[k]];
+    if (t < b.t1) {
+      b.t2 = b.t1;
+      b.j2 = b.j1;
+      b.t1 = t;
+      b.j1 = id[k];
+    } else if (t < b.t2) {
+      b.t2 = t;
+      b.j2 = id[k];
+    }
+  }
+  return b;
+}
+
 // Greedy completion: each unassigned person takes the cheapest free object (bijection repair).
 int64_t greedy_complete(const float* x, const float* y, int64_t n, bool squared, std::vector<int32_t>& assign,
                         std::vector<int32_t>& owner) {
@@ -173,6 +194,7 @@ int64_t greedy_complete(const float* x, const float* y, int64_t n, bool squared,
   return static_cast<int64_t>(persons.size());
 }
 
+
 }  // namespace
 
 namespace detail {
@@ -185,9 +207,15 @@ std::vector<int32_t> auction_assign(const float* x, const float* y, int64_t n, c
             "emd auction: need eps_start >= eps_final > 0 and eps_factor > 1 (got {}, {}, {})", o.eps_start,
             o.eps_final, o.eps_factor);
   const bool squared = o.cost == "squared";
-  KdTree tree(y, n);
   const int K = static_cast<int>(std::min<int64_t>(std::max(o.candidates, 2), n));
-  Candidates c = candidate_lists(tree, x, n, K, squared);
+  Candidates c;
+  {
+    KdTree knn_tree(y, n);
+    c = candidate_lists(knn_tree, x, n, K, squared);
+  }
+  // Objects live in the priced tree's slot order from here on (assign/owner hold slots).
+  PricedKdTree tree(y, n, squared);
+  for (auto& j : c.idx) j = tree.slot_of(j);
   // Cost scale: the mean nearest-neighbour cost (guarded for coincident sets).
   double scale = 0, extent = 0;
   for (int64_t i = 0; i < n; ++i) scale += c.cost[i * K];
@@ -196,7 +224,10 @@ std::vector<int32_t> auction_assign(const float* x, const float* y, int64_t n, c
   scale = std::max({scale, 1e-7 * (squared ? extent * extent : extent), 1e-30});
   const double eps_final = o.eps_final * scale;
   double eps = o.eps_start * scale;
-  std::vector<double> price(n, 0.0);
+  // Persons bid in the order of their nearest object's slot: consecutive bids touch nearby memory.
+  std::vector<int32_t> order(n);
+  std::iota(order.begin(), order.end(), 0);
+  std::sort(order.begin(), order.end(), [&](int32_t a, int32_t b) { return c.idx[a * K] < c.idx[b * K]; });
   std::vector<int32_t> queue(n);
   int64_t bids = 0, fallback = 0;
   int phases = 0;
@@ -206,11 +237,32 @@ std::vector<int32_t> auction_assign(const float* x, const float* y, int64_t n, c
     const bool last = eps <= eps_final * (1 + 1e-9);
     if (last) eps = eps_final;
     ++phases;
-    std::fill(assign.begin(), assign.end(), -1);
+    // A new phase keeps every pair that is already eps-happy at the new eps (its object is within
+    // eps of the bidder's best at the current prices) and re-auctions only the others; a full
+    // reset would re-bid all n persons each phase. The check is read-only, so it runs in parallel.
+    std::vector<char> keep(n, 0);
+    if (phases > 1 && o.keep_happy) {
+      at::parallel_for(0, n, 512, [&](int64_t b0, int64_t e0) {
+        for (int64_t i = b0; i < e0; ++i) {
+          const int32_t j = assign[i];
+          if (j < 0) continue;
+          PricedKdTree::BestTwo b = list_best_two(c, i, tree.prices());
+          if (K < n && b.t1 > c.cost[i * K + K - 1] + tree.min_price()) tree.best_two(x + 3 * i, b);
+          const double d2 = sqdist3(x + 3 * i, tree.point(j));
+          keep[i] = (squared ? d2 : std::sqrt(d2)) + tree.price(j) <= b.t1 + eps;
+        }
+      });
+    }
     std::fill(owner.begin(), owner.end(), -1);
-    std::iota(queue.begin(), queue.end(), 0);
-    int64_t head = 0, count = n;  // FIFO ring of unassigned persons
-    const double pmin = *std::min_element(price.begin(), price.end());  // prices only rise: a lower bound
+    int64_t head = 0, count = 0;  // FIFO ring of unassigned persons
+    for (int32_t i : order) {
+      if (keep[i]) {
+        owner[assign[i]] = i;
+      } else {
+        assign[i] = -1;
+        queue[count++] = i;
+      }
+    }
     int64_t phase_bids = 0;
     while (count > 0) {
       if (phase_bids >= budget) {
@@ -220,14 +272,18 @@ std::vector<int32_t> auction_assign(const float* x, const float* y, int64_t n, c
       const int32_t i = queue[head];
       head = (head + 1 == n) ? 0 : head + 1;
       --count;
-      int64_t j1;
-      double t1, t2;
-      if (best_two(tree, c, x + 3 * i, i, n, price.data(), &price, pmin, squared, &j1, &t1, &t2)) ++fallback;
+      PricedKdTree::BestTwo b = list_best_two(c, i, tree.prices());
+      // Objects outside the list cost at least cc[K-1] and are priced at least the lowest price:
+      // when that cannot beat the list's second best, the list's pair is exact.
+      if (K < n && b.t2 > c.cost[i * K + K - 1] + tree.min_price()) {
+        tree.best_two(x + 3 * i, b);
+        ++fallback;
+      }
       // Gauss-Seidel bid: raise the price by the bidder's margin + eps, evict the old owner.
-      price[j1] += (t2 - t1) + eps;
-      const int32_t prev = owner[j1];
-      owner[j1] = i;
-      assign[i] = static_cast<int32_t>(j1);
+      tree.raise_price(b.j1, tree.price(b.j1) + (b.t2 - b.t1) + eps);
+      const int32_t prev = owner[b.j1];
+      owner[b.j1] = i;
+      assign[i] = b.j1;
       if (prev >= 0) {
         assign[prev] = -1;
         queue[(head + count) % n] = prev;
@@ -239,24 +295,30 @@ std::vector<int32_t> auction_assign(const float* x, const float* y, int64_t n, c
     if (budget_hit || last) break;
     eps /= o.eps_factor;
   }
-  int64_t repaired = budget_hit ? greedy_complete(x, y, n, squared, assign, owner) : 0;
+  int64_t repaired = 0;
+  if (budget_hit) {
+    // greedy_complete works on coordinates: hand it the objects in slot order.
+    std::vector<float> ys(3 * n);
+    for (int64_t j = 0; j < n; ++j)
+      for (int d = 0; d < 3; ++d) ys[3 * j + d] = y[3 * tree.index_of(static_cast<int32_t>(j)) + d];
+    repaired = greedy_complete(x, ys.data(), n, squared, assign, owner);
+  }
   if (s && o.dual_bound) {
     // Weak duality with u_i = min_j (c_ij + p_j), v_j = -p_j (u_i + v_j <= c_ij): a certified
     // lower bound on the optimum, however the auction ended.
-    const double pmin = *std::min_element(price.begin(), price.end());
     std::vector<double> u(n);
-    at::parallel_for(0, n, 256, [&](int64_t b, int64_t e) {
-      for (int64_t i = b; i < e; ++i) {
-        int64_t j1;
-        double t1, t2;
-        best_two(tree, c, x + 3 * i, i, n, price.data(), &price, pmin, squared, &j1, &t1, &t2);
-        u[i] = t1;
+    at::parallel_for(0, n, 256, [&](int64_t b0, int64_t e) {
+      for (int64_t i = b0; i < e; ++i) {
+        PricedKdTree::BestTwo b = list_best_two(c, i, tree.prices());
+        tree.best_two(x + 3 * i, b);
+        u[i] = b.t1;
       }
     });
     double lb = 0;
-    for (int64_t i = 0; i < n; ++i) lb += u[i] - price[i];
+    for (int64_t i = 0; i < n; ++i) lb += u[i] - tree.price(static_cast<int32_t>(i));
     s->lower_bound += lb / static_cast<double>(n);
   }
+  for (auto& j : assign) j = tree.index_of(j);
   if (s) {
     s->bids += bids;
     s->fallback_searches += fallback;

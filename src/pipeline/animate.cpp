@@ -7,6 +7,7 @@
 #include "spa/core/json.h"
 #include "spa/core/log.h"
 #include "spa/core/progress.h"
+#include "spa/core/stopwatch.h"
 #include "spa/geometry/knn.h"
 #include "spa/io/image_io.h"
 #include "spa/io/mesh_io.h"
@@ -16,8 +17,6 @@
 namespace spa::pipeline {
 namespace {
 
-using Clock = std::chrono::steady_clock;
-double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
 std::string file_stem(const std::string& frame_name) {
   std::string s = frame_name;

@@ -6,14 +6,13 @@
 #include "spa/core/json.h"
 #include "spa/core/log.h"
 #include "spa/core/progress.h"
+#include "spa/core/stopwatch.h"
 #include "spa/core/torch_eigen.h"
 #include "spa/data/sampling.h"
 
 namespace spa::pipeline {
 namespace {
 
-using Clock = std::chrono::steady_clock;
-double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
 std::vector<bool> membership(int64_t V, const std::vector<int>& ids) {
   std::vector<bool> m(V, false);

@@ -119,9 +119,8 @@ TrainOptions TrainOptions::preset_options(const std::string& name) {
     o.appearance_points = 51200;
     o.checkpoint_every = 200;
   } else if (name == "cpu") {
-    // Provisional: sized from the step costs in KERNELS.md (8 x 256 DeltaNet at 2 x 8,192 points is
-    // ~0.3 s per step on 2 idle cores) to fit ~30 minutes; to be re-measured end to end
-    // (docs/BENCHMARKS.md, "training presets").
+    // Measured end to end on the demo subject (docs/BENCHMARKS.md, "cpu preset"): 26 min on 2
+    // cores (geometry 1.3-1.4 steps/s), test CD 1.35 mm vs 2.15 for `demo` and 9.08 for the body.
     o.points = 8192;
     o.batch = 2;
     o.stage0_steps = 300;

@@ -19,6 +19,7 @@
 #include "spa/data/sampling.h"
 #include "spa/data/xhumans.h"
 #include "spa/geometry/emd.h"
+#include "spa/geometry/emd_json.h"
 #include "spa/geometry/knn.h"
 #include "spa/io/npy_torch.h"
 #include "spa/io/npz.h"
@@ -74,26 +75,6 @@ std::vector<int> batch_frames(uint64_t seed, int stage, int64_t step, int64_t ba
     out.push_back(perm[k % num_frames]);
   }
   return out;
-}
-
-// EMD solver settings from the config's "emd" object (geometry/emd.h; default: our auction).
-geometry::EmdOptions emd_options(const Json& j) {
-  geometry::EmdOptions o;
-  for (const auto& [k, v] : j.items())
-    SPA_CHECK(k == "method" || k == "cost" || k == "eps_start" || k == "eps_final" || k == "eps_factor" ||
-                  k == "candidates" || k == "max_bids_per_point" || k == "msn_eps" || k == "msn_iterations",
-              "config key 'emd.{}' is unknown (valid: method, cost, eps_start, eps_final, eps_factor, candidates, "
-              "max_bids_per_point, msn_eps, msn_iterations)", k);
-  o.method = json_get(j, "method", o.method);
-  o.cost = json_get(j, "cost", o.cost);
-  o.eps_start = json_get(j, "eps_start", o.eps_start);
-  o.eps_final = json_get(j, "eps_final", o.eps_final);
-  o.eps_factor = json_get(j, "eps_factor", o.eps_factor);
-  o.candidates = json_get(j, "candidates", o.candidates);
-  o.max_bids_per_point = json_get(j, "max_bids_per_point", o.max_bids_per_point);
-  o.msn_eps = json_get(j, "msn_eps", o.msn_eps);
-  o.msn_iterations = json_get(j, "msn_iterations", o.msn_iterations);
-  return o;
 }
 
 struct ScanBatch {
@@ -271,8 +252,8 @@ void Trainer::build_networks() {
   delta_opts_.cond_in_dim = static_cast<int>(63 + model_.num_expression());
   lbs_opts_ = nn::LbsNetOptions::from_json(merge_patch(nn::LbsNetOptions{}.to_json(), o_.lbs_net));
   color_opts_ = nn::ColorAutoencoderOptions::from_json(merge_patch(nn::ColorAutoencoderOptions{}.to_json(), o_.color));
-  emd_opts_ = emd_options(o_.emd);
-  semantic_emd_opts_ = emd_options(merge_patch(o_.emd, o_.semantic_emd_solver));
+  emd_opts_ = geometry::emd_options_from_json(o_.emd);
+  semantic_emd_opts_ = geometry::emd_options_from_json(merge_patch(o_.emd, o_.semantic_emd_solver));
   torch::manual_seed(o_.seed);
   delta_ = nn::DeltaNet(delta_opts_);
   lbs_ = nn::LbsNet(lbs_opts_, model_.parents());

@@ -95,6 +95,30 @@ TEST(Emd, AuctionNearExactOnSurfaceLikeSets) {
   EXPECT_LT(mean_cost(x, y, phi2), opt * 1.01);
 }
 
+TEST(Emd, AuctionNearExactOnMismatchedSets) {
+  // A posed template far from its scan (training's early steps): y is x's shape widened by 15 %
+  // and shifted by several nearest-neighbour spacings; with and without keeping eps-happy pairs
+  // across phases.
+  torch::manual_seed(14);
+  const int64_t n = 500;
+  auto v = torch::randn({1, n, 3});
+  auto x = v / v.norm(2, -1, true);
+  auto w = torch::randn({1, n, 3});
+  auto y = w / w.norm(2, -1, true) * torch::tensor({1.15f, 1.0f, 1.15f}) + torch::tensor({0.2f, 0.0f, 0.0f});
+  auto ex = exact_assignment(x, y);
+  const double opt = mean_cost(x, y, ex);
+  for (bool keep : {true, false}) {
+    EmdOptions o;
+    o.keep_happy = keep;
+    EmdStats st;
+    auto phi = emd_assignment(x, y, o, &st);
+    ASSERT_TRUE(is_permutation(phi, n)) << "keep " << keep;
+    EXPECT_EQ(st.greedy_repaired, 0);
+    EXPECT_GE(mean_cost(x, y, phi), opt * (1 - 1e-6));
+    EXPECT_LT(mean_cost(x, y, phi), opt * 1.01) << "keep " << keep;
+  }
+}
+
 TEST(Emd, MsnPortIsBiasedAndNotBijective) {
   torch::manual_seed(12);
   const int64_t n = 1024;

@@ -3,13 +3,14 @@
 //
 // Three solvers behind one front end:
 // - "auction" (ours, default): Bertsekas' forward auction with epsilon scaling and Gauss-Seidel
-//   bidding. Each bid needs the best and second-best object of min(c_ij + p_j); it is found
-//   from the bidder's K nearest neighbours (KD-tree, cached), which is provably exact when the
-//   second-best value does not exceed the K-th neighbour's cost plus the lowest price; otherwise
-//   a branch-and-bound KD-tree search over all objects gives the exact pair. So every bid is
-//   the dense auction's bid, and the result is eps-optimal: mean cost <= optimum + eps_final.
-//   A bid budget guards the worst case; leftovers are then matched greedily, so the result is
-//   always a bijection.
+//   bidding. Each bid needs the best and second-best object of min(c_ij + p_j). The bidder's K
+//   nearest neighbours (cached) give it when provably exact (the list's second best does not
+//   exceed the K-th neighbour's cost plus the lowest price); otherwise a branch-and-bound search
+//   over a KD-tree whose nodes keep their lowest price (priced_kd_tree.h) gives the exact pair.
+//   So every bid is the dense auction's bid, and the result is eps-optimal: mean cost <= optimum
+//   + eps_final. A new phase keeps the pairs still eps-happy at the smaller eps. A bid budget
+//   guards the worst case; leftovers are then matched greedily, so the result is always a
+//   bijection.
 // - "msn": a port of MSN's CUDA auction (the authors' reference): fixed eps (0.002), Jacobi
 //   rounds (50), bid value 3 - |x - y| - price, highest increment wins and evicts; in the last
 //   round every unassigned bidder takes its object without eviction, so targets repeat.
@@ -40,6 +41,7 @@ struct EmdOptions {
   double eps_factor = 6.0;        // eps divided by this between phases
   int candidates = 16;            // K nearest neighbours cached per bidder
   double max_bids_per_point = 400;  // per phase; beyond it leftovers are matched greedily
+  bool keep_happy = true;           // a new phase keeps the pairs still eps-happy (else: full reset)
   // msn: the authors' settings (eps 0.002 at training time, 50 iterations).
   double msn_eps = 0.002;
   int msn_iterations = 50;
