@@ -27,6 +27,9 @@ find_package(embree 3 REQUIRED)
 find_package(lemon REQUIRED)
 find_package(TinyGLTF REQUIRED)
 find_package(Threads REQUIRED)
+# ATen's at::parallel_for is a header template: spa's own loops are parallel only when compiled
+# with OpenMP (the runtime LibTorch uses, libgomp).
+find_package(OpenMP REQUIRED)
 find_path(STB_INCLUDE_DIR stb_image.h PATH_SUFFIXES stb REQUIRED)
 
 # Python with numpy, used by tests only as a real producer/consumer of .npy/.npz/.pkl files.

@@ -57,8 +57,8 @@ std::string machine_line() {
       model = line.substr(line.find(':') + 2);
       break;
     }
-  return fmt::format("{}, {} hardware threads, {} LibTorch threads", model, std::thread::hardware_concurrency(),
-                     runtime_threads());
+  return fmt::format("{}, {} hardware threads, {} LibTorch threads (spa's parallel loops on {})", model,
+                     std::thread::hardware_concurrency(), runtime_threads(), parallel_for_threads());
 }
 
 }  // namespace spa::bench

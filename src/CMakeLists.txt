@@ -9,7 +9,7 @@ target_compile_options(spa_core PRIVATE -Wall -Wextra -Wno-unused-parameter)
 target_link_libraries(spa_core PUBLIC
   ${TORCH_LIBRARIES} Eigen3::Eigen nanoflann::nanoflann ZLIB::ZLIB CLI11::CLI11
   nlohmann_json::nlohmann_json fmt::fmt spdlog::spdlog Open3D::Open3D embree
-  ${LEMON_LIBRARIES} TinyGLTF::TinyGLTF Threads::Threads)
+  ${LEMON_LIBRARIES} TinyGLTF::TinyGLTF Threads::Threads OpenMP::OpenMP_CXX)
 if(SPA_USE_PCH)
   target_precompile_headers(spa_core PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/pch.h)
 endif()

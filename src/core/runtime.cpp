@@ -1,5 +1,10 @@
 #include "spa/core/runtime.h"
 
+#include <ATen/Parallel.h>
+
+#include <atomic>
+#include <cstdint>
+
 #include <malloc.h>
 #include <torch/torch.h>
 
@@ -27,5 +32,15 @@ void configure_runtime(const RuntimeOptions& options) {
 }
 
 int runtime_threads() { return torch::get_num_threads(); }
+
+int parallel_for_threads() {
+  std::atomic<int> seen{0};
+  std::atomic<uint64_t> mask{0};
+  at::parallel_for(0, 2, 1, [&](int64_t, int64_t) {
+    const uint64_t bit = uint64_t(1) << (at::get_thread_num() & 63);
+    if (!(mask.fetch_or(bit) & bit)) ++seen;
+  });
+  return seen.load();
+}
 
 }  // namespace spa

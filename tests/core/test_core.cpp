@@ -7,6 +7,7 @@
 #include "spa/core/json.h"
 #include "spa/core/mesh.h"
 #include "spa/core/progress.h"
+#include "spa/core/runtime.h"
 #include "test_util.h"
 
 using namespace spa;
@@ -81,4 +82,16 @@ TEST(Mesh, NormalsOfTetrahedronPointOutward) {
 TEST(Progress, FormatsDurations) {
   EXPECT_EQ(format_duration(65), "01:05");
   EXPECT_EQ(format_duration(3725), "1:02:05");
+}
+
+// spa's own at::parallel_for loops (KNN, EMD, meshing, metrics) run on several threads only when
+// spa_core is compiled with OpenMP; without it they silently ran on one (measured: an EMD batch
+// of 2 took 1.9x one item).
+TEST(Runtime, ParallelForUsesTheConfiguredThreads) {
+  const int before = spa::runtime_threads();
+  spa::configure_runtime({2});
+  EXPECT_EQ(spa::parallel_for_threads(), 2);
+  spa::configure_runtime({1});
+  EXPECT_EQ(spa::parallel_for_threads(), 1);
+  spa::configure_runtime({before});
 }

@@ -18,4 +18,9 @@ void configure_allocator();
 // Number of LibTorch intra-op threads currently in use.
 int runtime_threads();
 
+// Threads that one at::parallel_for in spa's own code actually runs on (2 work items). ATen's
+// parallel_for is a header template: a translation unit compiled without OpenMP runs it on one
+// thread whatever runtime_threads() says, so this is what tests and `bench` check.
+int parallel_for_threads();
+
 }  // namespace spa
