@@ -113,6 +113,8 @@ int bench_kernels(const Args& args) {
   app.add_option("--emd", emd_json, "Our auction's settings as JSON, e.g. '{\"eps_final\":0.01}' (geometry/emd.h)")
       ->capture_default_str();
   app.add_flag("--emd-only", emd_only, "Only the EMD rows (solver design sweeps)");
+  bool skip_emd = false;
+  app.add_flag("--skip-emd", skip_emd, "Skip the EMD rows (e.g. the network steps at 51,200 points alone)");
   std::vector<std::string> reversed(args.rbegin(), args.rend());
   try {
     app.parse(reversed);
@@ -176,7 +178,7 @@ int bench_kernels(const Args& args) {
                fmt::format("brute force (chunked bmm); relative difference {:.1e}", std::abs(ours_v - ref_v) / ref_v)});
   }
   // --- EMD at the small size: ours vs MSN port vs exact (LEMON).
-  {
+  if (!skip_emd) {
     auto xs = body_cloud(n_small, 3, 0.004), ys = body_cloud(n_small, 4, 0.0);
     torch::Tensor pe, po, pm;
     geometry::EmdStats se;
@@ -196,7 +198,7 @@ int bench_kernels(const Args& args) {
                fmt::format("mean distance {:.5f}, {} arc-generation rounds", exact, se.exact_rounds)});
   }
   // --- EMD at N: ours vs MSN port, ours certified by its dual lower bound.
-  {
+  if (!skip_emd) {
     torch::Tensor po, pm;
     geometry::EmdStats so, sm;
     geometry::EmdOptions o = ours_opts;
@@ -222,9 +224,10 @@ int bench_kernels(const Args& args) {
                fmt::format("{} per frame", secs(tb.median_s / 8))});
   }
   // --- EMD on a poorly matched pair, as a posed template early in training meets its target
-  // scan: y is the same body widened by 15 % and shifted 3 cm. Ours runs out of candidates and
-  // falls back to global searches; this is why training defaults to MSN's auction.
-  {
+  // scan: y is the same body widened by 15 % and shifted 3 cm. The reduced-cost landscape is
+  // flat along the transport direction, so ours' bids search widely; this is why training
+  // defaults to MSN's auction.
+  if (!skip_emd) {
     const int64_t nm = 4096;
     auto xm = body_cloud(nm, 7, 0.0);
     auto ym = body_cloud(nm, 8, 0.0) * torch::tensor({1.15f, 1.0f, 1.15f}) + torch::tensor({0.03f, 0.0f, 0.0f});

@@ -596,7 +596,8 @@ Avatar Trainer::make_avatar() const {
   a.body = avatar::BodyFingerprint::of(model_);
   a.config = o_.to_json();
   a.config["subject"] = req_.subject.string();
-  a.config["model"] = req_.model_path.string();
+  // Absolute: later verbs (animate, eval, bench) run from other folders.
+  a.config["model"] = fs::absolute(req_.model_path).lexically_normal().string();
   a.provenance = avatar::Provenance::current();
   a.provenance.subject = req_.subject.string();
   a.provenance.seed = o_.seed;
