@@ -11,7 +11,6 @@
 #include <numeric>
 #include <random>
 
-#include "nanoflann_tree.h"
 #include "spa/core/error.h"
 #include "spa/geometry/knn.h"
 #include "spa/geometry/priced_kd_tree.h"
@@ -53,115 +52,25 @@ Candidates candidate_lists(const KdTree& tree, const float* x, int64_t n, int K,
   return c;
 }
 
-// nanoflann result set for a bid: the best and second-best object by t = cost + price over all
-// objects, pruning branches whose distance alone exceeds t2 - (lowest price).
-struct BestTwo {
-  using DistanceType = float;
-  using IndexType = uint32_t;
-  using CountType = size_t;
-  const double* price;
-  bool squared;
-  double pmin;
-  double t1 = kInf, t2 = kInf;
-  int64_t j1 = -1, j2 = -1;
-  float worst = std::numeric_limits<float>::infinity();
-
-  void update_worst() {
-    const double r = t2 - pmin;
-    if (!std::isfinite(r))
-      worst = std::numeric_limits<float>::infinity();
-    else if (r <= 0)
-      worst = 0;
-    else
-      // a hair above the bound: the tree compares with strict <, ties must stay reachable
-      worst = static_cast<float>((squared ? r : r * r) * (1 + 1e-6));
-  }
-  bool addPoint(float d2, uint32_t j) {
-    if (j == j1 || j == j2) return true;  // primed from the candidate list
-    const double t = (squared ? d2 : std::sqrt(static_cast<double>(d2))) + price[j];
-    if (t < t1) {
-      t2 = t1;
-      j2 = j1;
-      t1 = t;
-      j1 = j;
-    } else if (t < t2) {
-      t2 = t;
-      j2 = j;
-    } else {
-      return true;
-    }
-    update_worst();
-    return true;
-  }
-  float worstDist() const { return worst; }
-  bool full() const { return true; }
-  size_t size() const { return 2; }
-};
-
-// Best two objects for person i at the current prices: the candidate list when that is provably
-// exact, else the global branch-and-bound search. Returns true when the global search was used.
-template <class Price>
-bool best_two(const KdTree& tree, const Candidates& c, const float* xi, int64_t i, int64_t n, const Price* price,
-              const std::vector<double>* price_d, double pmin, bool squared, int64_t* j1, double* t1, double* t2) {
-  double b1 = kInf, b2 = kInf;
-  int64_t best = -1, second = -1;
-  const int K = c.K;
-  const int32_t* id = c.idx.data() + i * K;
-  const float* cc = c.cost.data() + i * K;
-  for (int k = 0; k < K; ++k) {
-    const double t = cc[k] + static_cast<double>(price[id[k]]);
-    if (t < b1) {
-      b2 = b1;
-      second = best;
-      b1 = t;
-      best = id[k];
-    } else if (t < b2) {
-      b2 = t;
-      second = id[k];
-    }
-  }
-  bool global = false;
-  // Objects outside the list cost at least cc[K-1] and are priced at least pmin.
-  if (K < n && b2 > cc[K - 1] + pmin) {
-    BestTwo rs;
-    rs.price = price_d->data();
-    rs.squared = squared;
-    rs.pmin = pmin;
-    rs.t1 = b1;
-    rs.t2 = b2;
-    rs.j1 = best;
-    rs.j2 = second;
-    rs.update_worst();
-    tree.impl().tree->findNeighbors(rs, xi, nanoflann::SearchParams());
-    b1 = rs.t1;
-    b2 = rs.t2;
-    best = rs.j1;
-    global = true;
-  }
-  *j1 = best;
-  *t1 = b1;
-  *t2 = b2;
-  return global;
-}
-
 // Best two of a bidder's candidate list at the current prices (slots; the priced tree's prices).
 PricedKdTree::BestTwo list_best_two(const Candidates& c, int64_t i, const std::vector<double>& price) {
   PricedKdTree::BestTwo b;
   const int32_t* id = c.idx.data() + i * c.K;
   const float* cc = c.cost.data() + i * c.K;
-  for (int k = 0; k < c.K; ++k) {
-    const double t = cc[k] + price[id[k]];
-    if (t < b.t1) {
-      b.t2 = b.t1;
-      b.j2 = b.j1;
-      b.t1 = t;
-      b.j1 = id[k];
-    } else if (t < b.t2) {
-      b.t2 = t;
-      b.j2 = id[k];
-    }
-  }
+  for (int k = 0; k < c.K; ++k) b.offer(cc[k] + price[id[k]], id[k]);
   return b;
+}
+
+// The exact best two objects of person i at the tree's prices: the candidate list when provably
+// exact (objects outside it cost at least cc[K-1] and are priced at least the lowest price, so
+// they cannot beat the list's second best), else the priced tree's search. Returns true when the
+// tree was searched.
+bool exact_best_two(const PricedKdTree& tree, const Candidates& c, const float* xi, int64_t i,
+                    PricedKdTree::BestTwo& b) {
+  b = list_best_two(c, i, tree.prices());
+  if (c.K >= tree.size() || b.t2 <= c.cost[i * c.K + c.K - 1] + tree.min_price()) return false;
+  tree.best_two(xi, b);
+  return true;
 }
 
 // Greedy completion: each unassigned person takes the cheapest free object (bijection repair).
@@ -193,7 +102,6 @@ int64_t greedy_complete(const float* x, const float* y, int64_t n, bool squared,
   (void)squared;  // the nearest object is the same for both costs
   return static_cast<int64_t>(persons.size());
 }
-
 
 }  // namespace
 
@@ -272,13 +180,8 @@ std::vector<int32_t> auction_assign(const float* x, const float* y, int64_t n, c
       const int32_t i = queue[head];
       head = (head + 1 == n) ? 0 : head + 1;
       --count;
-      PricedKdTree::BestTwo b = list_best_two(c, i, tree.prices());
-      // Objects outside the list cost at least cc[K-1] and are priced at least the lowest price:
-      // when that cannot beat the list's second best, the list's pair is exact.
-      if (K < n && b.t2 > c.cost[i * K + K - 1] + tree.min_price()) {
-        tree.best_two(x + 3 * i, b);
-        ++fallback;
-      }
+      PricedKdTree::BestTwo b;
+      if (exact_best_two(tree, c, x + 3 * i, i, b)) ++fallback;
       // Gauss-Seidel bid: raise the price by the bidder's margin + eps, evict the old owner.
       tree.raise_price(b.j1, tree.price(b.j1) + (b.t2 - b.t1) + eps);
       const int32_t prev = owner[b.j1];
@@ -331,12 +234,16 @@ std::vector<int32_t> auction_assign(const float* x, const float* y, int64_t n, c
 std::vector<int32_t> msn_assign(const float* x, const float* y, int64_t n, double eps, int iterations, EmdStats* s) {
   std::vector<int32_t> assignment(n, -1), assignment_inv(n, -1);
   if (n == 0) return assignment;
-  KdTree tree(y, n);
   const int K = static_cast<int>(std::min<int64_t>(16, n));
   // MSN bids with value 3 - |x - y| - price; the best pair of that is the best pair of |x - y| + price,
-  // found exactly (list or global search) so this equals MSN's dense bid.
-  Candidates c = candidate_lists(tree, x, n, K, /*squared=*/false);
-  std::vector<double> price(n, 0.0);
+  // found exactly (list or priced-tree search) so this equals MSN's dense bid. Objects are slots.
+  Candidates c;
+  {
+    KdTree knn_tree(y, n);
+    c = candidate_lists(knn_tree, x, n, K, /*squared=*/false);
+  }
+  PricedKdTree tree(y, n, /*squared=*/false);
+  for (auto& j : c.idx) j = tree.slot_of(j);
   std::vector<int32_t> bid(n, -1);
   std::vector<double> inc(n, 0.0), max_inc(n, 0.0);
   std::vector<int32_t> max_idx(n, -1), unass;
@@ -348,17 +255,15 @@ std::vector<int32_t> msn_assign(const float* x, const float* y, int64_t n, doubl
     for (int64_t i = 0; i < n; ++i)
       if (assignment[i] < 0) unass.push_back(static_cast<int32_t>(i));
     if (unass.empty()) continue;
-    const double pmin = *std::min_element(price.begin(), price.end());
     // Jacobi: every unassigned point bids against the same prices (parallel, like the CUDA kernel).
-    at::parallel_for(0, static_cast<int64_t>(unass.size()), 64, [&](int64_t b, int64_t e) {
-      for (int64_t u = b; u < e; ++u) {
+    at::parallel_for(0, static_cast<int64_t>(unass.size()), 64, [&](int64_t b0, int64_t e) {
+      for (int64_t u = b0; u < e; ++u) {
         const int32_t i = unass[u];
-        int64_t j1;
-        double t1, t2;
-        if (best_two(tree, c, x + 3 * i, i, n, price.data(), &price, pmin, false, &j1, &t1, &t2)) ++fallback;
-        if (!std::isfinite(t2)) t2 = t1 + 1e9 - 3;  // MSN: better starts at -1e9
-        bid[i] = static_cast<int32_t>(j1);
-        inc[i] = (t2 - t1) + eps;  // best - better + eps
+        PricedKdTree::BestTwo b;
+        if (exact_best_two(tree, c, x + 3 * i, i, b)) ++fallback;
+        if (!std::isfinite(b.t2)) b.t2 = b.t1 + 1e9 - 3;  // MSN: better starts at -1e9
+        bid[i] = b.j1;
+        inc[i] = (b.t2 - b.t1) + eps;  // best - better + eps
       }
     });
     bids += static_cast<int64_t>(unass.size());
@@ -381,10 +286,12 @@ std::vector<int32_t> msn_assign(const float* x, const float* y, int64_t n, doubl
       if (old >= 0) assignment[old] = -1;
       assignment[i] = j;
       assignment_inv[j] = i;
-      price[j] += max_inc[j];
+      tree.raise_price(j, tree.price(j) + max_inc[j]);
     }
     for (int32_t i : unass) max_idx[bid[i]] = -1;
   }
+  for (auto& j : assignment)
+    if (j >= 0) j = tree.index_of(j);
   if (s) {
     s->bids += bids;
     s->fallback_searches += fallback.load();

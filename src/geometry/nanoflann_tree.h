@@ -1,5 +1,4 @@
-// Private: the nanoflann types behind spa::geometry::KdTree (for kernels that run custom
-// branch-and-bound searches on the same tree, such as the EMD auction's bids).
+// Private: the nanoflann types behind spa::geometry::KdTree (knn.cpp).
 #pragma once
 #include <nanoflann.hpp>
 

@@ -114,16 +114,7 @@ int PricedKdTree::best_two(const float* x, BestTwo& b) const {
         const float* p = pts_.data() + 3 * s;
         const float dx = x[0] - p[0], dy = x[1] - p[1], dz = x[2] - p[2];
         const float d2 = dx * dx + dy * dy + dz * dz;
-        const double t = (squared_ ? double(d2) : double(std::sqrt(d2))) + price_[s];
-        if (t < b.t1) {
-          b.t2 = b.t1;
-          b.j2 = b.j1;
-          b.t1 = t;
-          b.j1 = s;
-        } else if (t < b.t2) {
-          b.t2 = t;
-          b.j2 = s;
-        }
+        b.offer((squared_ ? double(d2) : double(std::sqrt(d2))) + price_[s], s);
       }
       continue;
     }

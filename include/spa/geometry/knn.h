@@ -38,8 +38,6 @@ class KdTree {
   // Every point with squared distance <= sq_radius, ascending: (index, squared distance).
   std::vector<std::pair<int64_t, float>> radius(const float* q, float sq_radius) const;
 
-  const detail::KdTreeImpl& impl() const { return *impl_; }
-
  private:
   std::unique_ptr<detail::KdTreeImpl> impl_;
 };

@@ -37,6 +37,18 @@ class PricedKdTree {
   struct BestTwo {
     int32_t j1 = -1, j2 = -1;  // slots, j1 the best
     double t1 = std::numeric_limits<double>::infinity(), t2 = std::numeric_limits<double>::infinity();
+    // Considers slot j at value t.
+    void offer(double t, int32_t j) {
+      if (t < t1) {
+        t2 = t1;
+        j2 = j1;
+        t1 = t;
+        j1 = j;
+      } else if (t < t2) {
+        t2 = t;
+        j2 = j;
+      }
+    }
   };
   // Exact best two slots of cost(x, y_j) + p_j over all objects. `best` may arrive primed with
   // known slots and their values (a bidder's candidate list): those slots are not counted twice,
