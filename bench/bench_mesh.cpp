@@ -82,7 +82,9 @@ void run_case(const Case& c, const std::vector<Run>& runs, int64_t metric_sample
     std::string stages;
     for (const auto& [k, v] : r.stats.stage_seconds) stages += fmt::format(" {} {:.3f},", k, v);
     std::printf("- %s stages (s, last rep):%s", r.label.c_str(), stages.c_str());
-    if (r.stats.grid[0]) std::printf(" grid %dx%dx%d, voxel %.2f mm", r.stats.grid[0], r.stats.grid[1], r.stats.grid[2], 1e3 * r.stats.voxel_size);
+    if (r.stats.grid[0])
+      std::printf(" grid %dx%dx%d, voxel %.2f mm%s", r.stats.grid[0], r.stats.grid[1], r.stats.grid[2],
+                  1e3 * r.stats.voxel_size, r.stats.projected ? ", projected onto the points" : "");
     std::printf("\n");
   }
   // The physical floor: what any mesher pays to read these points and write its mesh (binary PLY,
@@ -109,6 +111,35 @@ void run_case(const Case& c, const std::vector<Run>& runs, int64_t metric_sample
   std::fflush(stdout);
 }
 
+// "key=value,key=value" -> spectral mesher options; unknown keys and bad numbers are errors.
+mesh::MesherOptions parse_variant(const std::string& text) {
+  mesh::MesherOptions o;
+  size_t start = 0;
+  while (start < text.size()) {
+    const size_t end = std::min(text.find(',', start), text.size());
+    const std::string item = text.substr(start, end - start);
+    const size_t eq = item.find('=');
+    SPA_CHECK(eq != std::string::npos, "bench mesh --ours '{}': '{}' is not key=value", text, item);
+    const std::string key = item.substr(0, eq), value = item.substr(eq + 1);
+    double x = 0;
+    try {
+      size_t used = 0;
+      x = std::stod(value, &used);
+      SPA_CHECK(used == value.size(), "trailing characters");
+    } catch (const std::exception&) {
+      SPA_THROW("bench mesh --ours '{}': the value of '{}' is '{}', expected a number", text, key, value);
+    }
+    if (key == "res") o.resolution = static_cast<int>(x);
+    else if (key == "voxel_mm") o.voxel_size = 1e-3 * x;
+    else if (key == "sigma") o.sigma_voxels = x;
+    else if (key == "project") o.project_to_points = static_cast<int>(x);
+    else if (key == "density") o.density_weights = x != 0;
+    else SPA_THROW("bench mesh --ours '{}': unknown key '{}'; valid: res, voxel_mm, sigma, project, density", text, key);
+    start = end + 1;
+  }
+  return o;
+}
+
 }  // namespace
 
 int bench_mesh(const Args& args) {
@@ -120,6 +151,7 @@ int bench_mesh(const Args& args) {
   int64_t metric_samples = 200000;
   std::vector<int> sweep;
   std::vector<double> sigmas;
+  std::vector<std::string> variants;
   bool skip_open3d = false;
   std::string subject_dir, avatar_dir, model_path;
   int frame = 0;
@@ -128,6 +160,9 @@ int bench_mesh(const Args& args) {
   app.add_option("--metric-samples", metric_samples, "area samples per mesh for CD / NC")->capture_default_str();
   app.add_option("--sweep", sweep, "also run ours at these resolutions (cells along the longest side)");
   app.add_option("--sigma", sigmas, "also run ours with these Gaussian widths (voxels)");
+  app.add_option("--ours", variants,
+                 "also run ours with these settings combined, e.g. 'res=384,sigma=0.5,project=0' (keys: res, "
+                 "voxel_mm, sigma, project, density)");
   app.add_flag("--no-open3d", skip_open3d, "skip Open3D (design sweeps); ratios are then against the last row");
   app.add_option("--subject", subject_dir, "also: points sampled on a test scan of this subject (X-Humans layout)");
   app.add_option("--avatar", avatar_dir, "also: this avatar's posed points at that frame (needs --subject)");
@@ -191,6 +226,7 @@ int bench_mesh(const Args& args) {
     x.options.sigma_voxels = s;
     runs.push_back(x);
   }
+  for (const std::string& v : variants) runs.push_back({"ours " + v, parse_variant(v), reps});
   if (!skip_open3d)
     for (int depth : {8, 9}) {
       Run x{fmt::format("open3d depth {}", depth), {}, 1};

@@ -4,6 +4,7 @@ target_sources(spa_core PRIVATE
   mesh_checks.cpp
   mesher.cpp
   spectral_poisson.cpp
+  point_projection.cpp
   analytic_shapes.cpp
 )
 # FFTW (single precision, threaded) for the spectral Poisson solver; Debian's libfftw3-dev ships

@@ -12,7 +12,9 @@
 #include "heap_probe.h"
 #include "spa/core/error.h"
 #include "spa/core/log.h"
+#include "spa/geometry/knn.h"
 #include "spa/mesh/marching_cubes.h"
+#include "spa/mesh/point_projection.h"
 #include "spa/mesh/spectral_poisson.h"
 
 namespace spa::mesh {
@@ -42,7 +44,8 @@ void validate_input(const MatX3f& points, const MatX3f& normals) {
 
 // Keeps the faces of components that have input points nearby and are not tiny next to the
 // largest; returns the number of components removed.
-int drop_far_components(const MatX3f& points, double cell, double min_fraction, Mesh* m) {
+int drop_far_components(const MatX3f& points, const MatX3f& normals, double cell, double voxel, double min_fraction,
+                        int min_points, Mesh* m) {
   const int64_t V = m->num_vertices(), F = m->num_faces();
   if (F == 0) return 0;
   std::vector<int> parent(V);
@@ -73,6 +76,15 @@ int drop_far_components(const MatX3f& points, double cell, double min_fraction, 
         for (int e = -1; e <= 1; ++e)
           occ[(size_t(c[0] + a) * d[1] + (c[1] + b)) * d[2] + (c[2] + e)] = 1;
   }
+  // Signed volume per component: flipped normals leave small inverted pockets (negative volume),
+  // and a body has no cavities.
+  std::vector<double> volume(V, 0.0);
+  for (int64_t f = 0; f < F; ++f) {
+    const Eigen::Vector3d a = m->vertices.row(m->faces(f, 0)).cast<double>();
+    const Eigen::Vector3d b = m->vertices.row(m->faces(f, 1)).cast<double>();
+    const Eigen::Vector3d c = m->vertices.row(m->faces(f, 2)).cast<double>();
+    volume[find(m->faces(f, 0))] += a.dot(b.cross(c)) / 6.0;
+  }
   std::vector<int> near(V, 0), total(V, 0);
   for (int64_t v = 0; v < V; ++v) {
     const int r = find(static_cast<int>(v));
@@ -84,13 +96,38 @@ int drop_far_components(const MatX3f& points, double cell, double min_fraction, 
     if (inside && occ[(size_t(c[0]) * d[1] + c[1]) * d[2] + c[2]]) ++near[r];
   }
   // Small closed bubbles come from flipped normals and noise: a human is one connected surface,
-  // so pieces under `min_fraction` of the largest are dropped too.
+  // so pieces under `min_fraction` of the largest are dropped too, unless at least `min_points`
+  // input points lie on them (within a voxel) with normals agreeing with theirs: sparse points can
+  // detach a real fingertip, while a bubble grows around a single flipped normal. Pockets with
+  // negative volume (cavities) always go.
   const int largest = *std::max_element(total.begin(), total.end());
+  std::vector<int> small_vertices;
+  for (int64_t v = 0; v < V; ++v) {
+    const int r = find(static_cast<int>(v));
+    if (2 * near[r] >= total[r] && volume[r] > 0 && total[r] < min_fraction * largest)
+      small_vertices.push_back(static_cast<int>(v));
+  }
+  std::vector<int> support(V, 0);
+  if (!small_vertices.empty() && min_points > 0) {
+    MatX3f sv(static_cast<int64_t>(small_vertices.size()), 3);
+    for (size_t i = 0; i < small_vertices.size(); ++i) sv.row(i) = m->vertices.row(small_vertices[i]);
+    const MatX3f vn = per_vertex_normals(m->vertices, m->faces);
+    const geometry::KdTree tree(sv);
+    const float r2 = static_cast<float>(voxel * voxel);
+    for (int64_t p = 0; p < points.rows(); ++p) {
+      float d2 = 0;
+      const int64_t i = tree.nearest(points.row(p).data(), &d2);
+      if (i < 0 || d2 > r2) continue;
+      const int v = small_vertices[static_cast<size_t>(i)];
+      if (normals.row(p).dot(vn.row(v)) > 0.5f * normals.row(p).norm()) ++support[find(v)];
+    }
+  }
   std::vector<char> keep(V, 0);
   int removed = 0;
   for (int64_t v = 0; v < V; ++v)
     if (total[v] > 0) {
-      keep[v] = 2 * near[v] >= total[v] && total[v] >= min_fraction * largest;
+      keep[v] = 2 * near[v] >= total[v] && volume[v] > 0 &&
+                (total[v] >= min_fraction * largest || support[v] >= min_points);
       removed += !keep[v];
     }
   if (removed == 0) return 0;
@@ -134,13 +171,31 @@ Mesh spectral(const MatX3f& points, const MatX3f& normals, const MesherOptions& 
   field.storage.reset();
   t = now_s();
   if (o.drop_far_components)
-    st->removed_components = drop_far_components(points, std::max(4 * field.view.h, 2 * field.spacing), o.min_component_fraction, &m);
+    st->removed_components = drop_far_components(points, normals, std::max(4 * field.view.h, 2 * field.spacing),
+                                                 field.view.h, o.min_component_fraction, o.min_component_points, &m);
   st->stage_seconds["components"] = now_s() - t;
+  // Sparse points (spacing above the voxel): the unscreened solve has smoothed the surface off
+  // them, so pull the vertices back (what screening does in Kazhdan 2013). Dense points already
+  // pin the level set; projecting them measured neutral at +25 % time (BENCHMARKS "mesh").
+  SPA_CHECK(o.project_to_points >= -1 && o.project_to_points <= 1,
+            "reconstruct_surface: project_to_points {} must be -1 (auto), 0 or 1", o.project_to_points);
+  const bool project = o.project_to_points == 1 || (o.project_to_points == -1 && field.spacing > field.view.h);
+  if (project && m.num_faces() > 0) {
+    t = now_s();
+    m.normals = per_vertex_normals(m.vertices, m.faces);
+    PointProjectionOptions po;
+    po.radius = 1.5 * field.spacing;
+    po.neighbours = 10;
+    po.max_move = field.view.h;
+    project_to_points(points, normals, po, &m);
+    st->projected = true;
+    st->stage_seconds["projection"] = now_s() - t;
+  }
   if (o.verbose)
     log::info("spectral mesher: grid {}x{}x{}, voxel {:.2f} mm, sigma {:.2f} voxels, spacing {:.2f} mm, {} far "
-              "components dropped",
+              "components dropped, {}",
               st->grid[0], st->grid[1], st->grid[2], 1e3 * field.view.h, field.sigma_voxels, 1e3 * field.spacing,
-              st->removed_components);
+              st->removed_components, project ? "projected onto the points" : "not projected");
   return m;
 }
 

@@ -117,13 +117,15 @@ SpectralField spectral_poisson_field(const MatX3f& points, const MatX3f& normals
   out.spacing = mean_point_spacing(points);
   const double spacing = out.spacing > 0 ? out.spacing : L / std::sqrt(double(N));
 
-  // Voxel: fine enough for thin parts (fingers ~1.5 cm), coarse enough that every cell on the
-  // surface sees a point; auto ties it to the point spacing (README "Meshing" has the sweep).
+  // Voxel: fine enough for thin parts (fingers ~1.5 cm), at most 512 cells along the box; auto
+  // ties it to the point spacing. Sparse points (spacing > voxel) get their detail back from the
+  // vertex projection (mesher.cpp), so the Gaussian stays narrow and only a very coarse grid
+  // (the L/96 cap) widens it to bridge the gaps (BENCHMARKS "mesh" has the sweeps).
   double h = opt.voxel_size;
   if (h <= 0 && opt.resolution > 0) h = L / opt.resolution;
-  if (h <= 0) h = std::clamp(0.8 * spacing, L / 512.0, L / 96.0);
+  if (h <= 0) h = std::clamp(0.6 * spacing, L / 512.0, L / 96.0);
   double sigma = opt.sigma_voxels;
-  if (sigma < 0) sigma = std::clamp(0.75 * spacing / h, 0.5, 3.0);
+  if (sigma < 0) sigma = std::clamp(0.3 * spacing / h, 0.5, 3.0);
   out.sigma_voxels = sigma;
   const int pad = opt.padding > 0 ? opt.padding : static_cast<int>(std::ceil(3 * sigma)) + 4;
   std::array<int, 3> dims;

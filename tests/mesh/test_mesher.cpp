@@ -5,6 +5,7 @@
 #include <random>
 
 #include "spa/core/error.h"
+#include "spa/eval/inside_outside.h"
 #include "spa/mesh/analytic_shapes.h"
 #include "spa/mesh/mesh_checks.h"
 #include "spa/mesh/mesher.h"
@@ -101,6 +102,84 @@ TEST(SpectralMesher, ExplicitResolutionSetsGrid) {
     EXPECT_GE(st.grid[d], 65);
     EXPECT_EQ(st.grid[d] % 2, 0);
   }
+}
+
+// The mannequin's fingers are 1.5 cm thick with 5 mm gaps, sampled densely enough to show the
+// gaps: grid cells clearly inside a finger must be inside the mesh, cells clearly in a gap outside.
+TEST(SpectralMesher, FingersStaySeparate) {
+  const AnalyticShape shape = make_analytic_shape("mannequin");
+  const Mesh gt = mesh_analytic_shape(shape, 0.003);
+  Sample s;
+  sample_mesh_surface(gt, 51200, 3, &s.points, &s.normals);
+  const Mesh m = reconstruct_surface(s.points, s.normals);
+  eval::GridSpec g;  // the right hand's four fingers, between palm and tips
+  g.box = Eigen::AlignedBox3f(Eigen::Vector3f(0.355f, 0.70f, -0.045f), Eigen::Vector3f(0.385f, 0.74f, 0.045f));
+  g.n[0] = 12, g.n[1] = 16, g.n[2] = 72;
+  const std::vector<uint8_t> inside = eval::grid_inside(m.vertices, m.faces, g);
+  int gap = 0, gap_filled = 0, finger = 0, finger_lost = 0;
+  for (int k = 0; k < g.n[2]; ++k)
+    for (int j = 0; j < g.n[1]; ++j)
+      for (int i = 0; i < g.n[0]; ++i) {
+        const float d = shape.distance(g.center(i, j, k));
+        const bool in = inside[g.index(i, j, k)];
+        const bool between = std::abs(g.center(i, j, k).z()) < 0.03f;  // the three gaps, not outside the hand
+        if (d > 0.0015f && between) ++gap, gap_filled += in;
+        if (d < -0.0015f) ++finger, finger_lost += !in;
+      }
+  ASSERT_GT(gap, 50);
+  ASSERT_GT(finger, 200);
+  EXPECT_LT(gap_filled, gap / 50) << gap_filled << " of " << gap << " gap cells are inside the mesh (webbing)";
+  EXPECT_LT(finger_lost, finger / 50) << finger_lost << " of " << finger << " finger cells are outside the mesh";
+}
+
+// A piece far under 1 % of the largest survives when points support it (a detached fingertip);
+// bubbles from flipped normals do not (RobustToFlippedNormalsAndUnevenDensity).
+TEST(SpectralMesher, KeepsSmallPiecesThePointsSupport) {
+  AnalyticShape shape;
+  SdfPrimitive big, small;
+  big.a = big.b = Eigen::Vector3f(0, 0, 0);
+  big.ra = big.rb = 0.5f;
+  small.a = small.b = Eigen::Vector3f(0.6f, 0, 0);
+  small.ra = small.rb = 0.025f;
+  shape.parts = {big, small};
+  const Sample s = sample_shape(shape, 40000);
+  const Mesh m = reconstruct_surface(s.points, s.normals);
+  const TopologyReport r = check_topology(m);
+  EXPECT_EQ(r.components, 2) << r.summary();
+  int64_t near_small = 0;
+  for (int64_t v = 0; v < m.num_vertices(); ++v) near_small += (m.vertices.row(v) - small.a.transpose()).norm() < 0.04f;
+  EXPECT_GT(near_small, 20);
+  EXPECT_LT(near_small, m.num_vertices() / 100) << "the small sphere is under 1 % of the mesh";
+}
+
+// Sparse points (spacing above the voxel) are projected onto their IMLS surface; that must be
+// closer to the truth than the plain solve and keep the mesh closed.
+TEST(SpectralMesher, SparsePointsAreProjectedCloser) {
+  const AnalyticShape shape = make_analytic_shape("torus");
+  const Sample s = sample_shape(shape, 3000);
+  MesherStats auto_st, off_st;
+  const Mesh projected = reconstruct_surface(s.points, s.normals, {}, &auto_st);
+  MesherOptions off;
+  off.project_to_points = 0;
+  const Mesh plain = reconstruct_surface(s.points, s.normals, off, &off_st);
+  EXPECT_TRUE(auto_st.projected);
+  EXPECT_FALSE(off_st.projected);
+  EXPECT_GT(auto_st.stage_seconds.count("projection"), 0u);
+  const TopologyReport r = check_topology(projected);
+  EXPECT_TRUE(r.watertight_outward()) << r.summary();
+  EXPECT_EQ(r.components, 1) << r.summary();
+  const double e_projected = vertex_error(projected, shape).first, e_plain = vertex_error(plain, shape).first;
+  EXPECT_LT(e_projected, 0.7 * e_plain) << "mean vertex distance: projected " << e_projected << " plain " << e_plain;
+  // Points denser than the voxels are not projected by default.
+  MesherOptions coarse;
+  coarse.voxel_size = 0.01;
+  MesherStats dense_st;
+  const Sample dense = sample_shape(shape, 40000);
+  reconstruct_surface(dense.points, dense.normals, coarse, &dense_st);
+  EXPECT_FALSE(dense_st.projected);
+  MesherOptions bad;
+  bad.project_to_points = 2;
+  EXPECT_THROW(reconstruct_surface(s.points, s.normals, bad), Error);
 }
 
 TEST(SpectralPoisson, FftFriendlySizes) {

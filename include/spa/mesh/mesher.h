@@ -2,7 +2,8 @@
 // Shapes: N points, V vertices, F faces.
 //
 //   "spectral" (default): our FFT Poisson solver (spa/mesh/spectral_poisson.h) on a grid fitted
-//              tightly to the points, plus our marching cubes: closed, edge-manifold, outward.
+//              tightly to the points, plus our marching cubes: closed, edge-manifold, outward; for
+//              sparse points the vertices are then projected onto the points (point_projection.h).
 //   "open3d":  Open3D's screened Poisson (Kazhdan, PoissonRecon v12) at `depth`; per-vertex
 //              density in Mesh::vertex_properties["density"]; optional density trimming.
 #pragma once
@@ -27,8 +28,12 @@ struct MesherOptions {
   double voxel_size = 0;          // metres; overrides resolution when > 0
   double sigma_voxels = -1;       // std of the spectral Gaussian in voxels; < 0 = auto (from the point spacing)
   bool drop_far_components = true;  // remove surface pieces with no input points nearby, and bubbles
-  double min_component_fraction = 0.01;  // ... smaller than this fraction of the largest piece (vertices)
+  double min_component_fraction = 0.01;  // ... smaller than this fraction of the largest piece (vertices),
+  int min_component_points = 3;   // ... unless this many input points lie on them with agreeing normals (a
+                                  // fingertip the points detach is kept, a bubble from one flipped normal is not)
   bool density_weights = true;    // weight each normal by the local area per point (uneven sampling)
+  int project_to_points = -1;     // move the vertices onto the points' APSS surface (spa/mesh/point_projection.h):
+                                  // -1 auto (when the points are sparser than the voxels), 0 off, 1 on
 };
 
 struct MesherStats {
@@ -38,6 +43,7 @@ struct MesherStats {
   int grid[3] = {0, 0, 0};                       // spectral: grid size used
   double voxel_size = 0;                         // spectral: metres
   int removed_components = 0;                    // spectral: far components dropped
+  bool projected = false;                        // spectral: vertices were projected onto the points
 };
 
 // points [N,3], normals [N,3] (outward; need not be unit length, must be non-zero). Throws spa::Error
