@@ -123,7 +123,7 @@ SpectralField spectral_poisson_field(const MatX3f& points, const MatX3f& normals
   // (the L/96 cap) widens it to bridge the gaps (BENCHMARKS "mesh" has the sweeps).
   double h = opt.voxel_size;
   if (h <= 0 && opt.resolution > 0) h = L / opt.resolution;
-  if (h <= 0) h = std::clamp(0.6 * spacing, L / 512.0, L / 96.0);
+  if (h <= 0) h = std::clamp(0.6 * spacing, L / 448.0, L / 96.0);
   double sigma = opt.sigma_voxels;
   if (sigma < 0) sigma = std::clamp(0.3 * spacing / h, 0.5, 3.0);
   out.sigma_voxels = sigma;
