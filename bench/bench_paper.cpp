@@ -21,6 +21,9 @@ namespace {
 struct Variant {
   std::string name;   // row label
   Json config;        // patch over the preset (train_config keys)
+  std::string tag;    // avatar folder suffix: "ours" or "ablationN" (stable, so reruns reuse avatars)
+  std::string preset; // training preset
+  bool baselines = false;  // also report the body and scan-points rows
 };
 
 struct Row {
@@ -68,7 +71,7 @@ void run_or_throw(const std::vector<std::string>& args) {
 int bench_paper(const Args& args) {
   CLI::App app{"Reproduce the structure of the paper's Tables 1-3 on synthetic subjects.", "spa bench paper"};
   fs::path out = "bench_out/paper";
-  std::string preset = "cpu";
+  std::string preset = "cpu", ablation_preset;
   int frames = 0;
   bool no_ablations = false, quick = false;
   fs::path docs;
@@ -77,12 +80,16 @@ int bench_paper(const Args& args) {
   app.add_option("--preset", preset, "Training preset of every avatar")->capture_default_str();
   app.add_option("--frames", frames, "Test frames per subject (0 = all)");
   app.add_flag("--no-ablations", no_ablations, "Skip the Table 3 rows (one training run each)");
+  app.add_option("--ablation-preset", ablation_preset,
+                 "Train the ablation rows at this preset (default: --preset); then an 'ours' row at it too, as "
+                 "their reference");
   app.add_flag("--quick", quick, "Tiny subjects and the tiny preset (checks the pipeline, not the method)");
   app.add_option("--write-docs", docs, "Also write the tables to this markdown file (e.g. docs/BENCHMARKS.md)");
   cli::add_common_options(app, common);
   if (auto rc = cli::parse_args(app, args)) return *rc;
   cli::apply_common_options(common);
   if (quick) preset = "tiny";
+  if (ablation_preset.empty() || quick) ablation_preset = preset;
   ensure_writable_dir(out);
 
   const std::string o = out.string(), model = o + "/model.npz";
@@ -92,12 +99,19 @@ int bench_paper(const Args& args) {
   };
   const std::vector<Subject> subjects = {{"clothed", "clothed", "1", "X-Humans (Table 2)"},
                                          {"minimal", "minimal", "3", "GRAB (Table 1)"}};
-  std::vector<Variant> variants = {{"ours", Json::object()}};
+  const bool mixed = ablation_preset != preset;
+  const auto label = [&](const std::string& name, const std::string& p) { return mixed ? name + " (" + p + ")" : name; };
+  std::vector<Variant> variants = {{label("ours", preset), Json::object(), "ours", preset, true}};
   if (!no_ablations) {
-    variants.push_back({"w/o EMD", Json{{"loss", {{"emd", false}}}}});
-    variants.push_back({"w/o Chamfer", Json{{"loss", {{"chamfer", false}}}}});
-    variants.push_back({"w/o normal", Json{{"loss", {{"normal", false}}}}});
-    variants.push_back({"w/o reg", Json{{"loss", {{"lbs_reg", false}, {"offset_reg", false}}}}});
+    const std::string& ap = ablation_preset;
+    if (mixed) variants.push_back({label("ours", ap), Json::object(), "ours", ap, false});
+    variants.push_back({label("w/o EMD", ap), Json{{"loss", {{"emd", false}}}}, "ablation1", ap});
+    variants.push_back({label("w/o Chamfer", ap), Json{{"loss", {{"chamfer", false}}}}, "ablation2", ap});
+    variants.push_back({label("w/o normal", ap), Json{{"loss", {{"normal", false}}}}, "ablation3", ap});
+    variants.push_back({label("w/o reg", ap), Json{{"loss", {{"lbs_reg", false}, {"offset_reg", false}}}}, "ablation4", ap});
+    // Not an ablation: the EMD term solved by our bijective auction instead of MSN's (the
+    // training default, as in the authors' code), to tell the solver from the term.
+    variants.push_back({label("EMD by our auction", ap), Json{{"emd", {{"method", "auction"}}}}, "ablation5", ap});
   }
   std::vector<std::string> quick_subject_args;
   if (quick)
@@ -114,10 +128,11 @@ int bench_paper(const Args& args) {
     }
     const auto subject = data::open_xhumans(subj);
     for (size_t v = 0; v < variants.size(); ++v) {
-      const std::string tag = v == 0 ? "ours" : "ablation" + std::to_string(v);
-      const std::string av = o + "/avatars/" + s.name + "_" + preset + "_" + tag;
+      const std::string& tag = variants[v].tag;
+      const std::string& vp = variants[v].preset;
+      const std::string av = o + "/avatars/" + s.name + "_" + vp + "_" + tag;
       if (!fs::exists(av + "/avatar.json")) {
-        std::vector<std::string> a = {"train", "--model", model, "--subject", subj, "--out", av, "--preset", preset};
+        std::vector<std::string> a = {"train", "--model", model, "--subject", subj, "--out", av, "--preset", vp};
         if (!variants[v].config.empty()) {
           const std::string cfg = o + "/configs/" + tag + ".json";
           write_json_file(cfg, variants[v].config);
@@ -128,14 +143,14 @@ int bench_paper(const Args& args) {
       }
       const auto avatar = pipeline::load_avatar_any(av);
       pipeline::EvalOptions eo;
-      eo.baselines = v == 0;
+      eo.baselines = variants[v].baselines;
       if (frames > 0) eo.range.last = frames;
       const auto report = pipeline::evaluate_avatar(avatar, body_model, subject, eo);
-      pipeline::write_eval_report(report, o + "/eval/" + s.name + "_" + tag);
+      pipeline::write_eval_report(report, o + "/eval/" + s.name + "_" + vp + "_" + tag);
       Row r = summarise(report.rows, "avatar", s.name, variants[v].name);
       r.train_s = report.train_seconds;
       rows.push_back(r);
-      if (v == 0) {
+      if (variants[v].baselines) {
         rows.push_back(summarise(report.rows, "smplx", s.name, "SMPL-X body alone (lower bar)"));
         rows.push_back(summarise(report.rows, "scan-points", s.name, "scan points, same mesher (upper bar)"));
       }
@@ -152,7 +167,8 @@ int bench_paper(const Args& args) {
            fmt::format("{:.3f}", r.infer_s)});
   std::string cmd = "spa bench paper";
   for (const auto& a : args) cmd += " " + a;
-  std::string md = "Command: `" + cmd + "`  \nMachine: " + machine_line() + "  \nTraining preset: `" + preset + "`\n\n" +
+  std::string md = "Command: `" + cmd + "`  \nMachine: " + machine_line() + "  \nTraining preset: `" + preset + "`" +
+                   (mixed ? ", ablations `" + ablation_preset + "`" : std::string()) + "\n\n" +
                    t.markdown() +
                    "\nThe paper's numbers, on real data (not comparable with synthetic subjects; for orientation only):\n\n"
                    "| data set | CD all / hands (mm) | CD-MAX all / hands | NC all / hands | IoU all / hands | training | inference |\n"
