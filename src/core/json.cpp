@@ -1,6 +1,20 @@
 #include "spa/core/json.h"
 
+#include <algorithm>
+
 namespace spa {
+
+void check_json_keys(const Json& j, const std::vector<std::string>& allowed, const std::string& what) {
+  if (j.is_null()) return;
+  SPA_CHECK(j.is_object(), "{}: expected a JSON object, got {}", what, j.type_name());
+  for (const auto& item : j.items()) {
+    if (std::find(allowed.begin(), allowed.end(), item.key()) == allowed.end()) {
+      std::string valid;
+      for (const auto& a : allowed) valid += (valid.empty() ? "" : ", ") + a;
+      SPA_THROW("{}: unknown key '{}' (valid: {})", what, item.key(), valid);
+    }
+  }
+}
 
 Json merge_patch(Json base, const Json& patch) {
   base.merge_patch(patch);

@@ -1,23 +1,15 @@
 #include "spa/geometry/emd_json.h"
 
-#include <fmt/format.h>
-#include <fmt/ranges.h>
-
-#include <algorithm>
-#include <vector>
-
 #include "spa/core/error.h"
 
 namespace spa::geometry {
 
 EmdOptions emd_options_from_json(const Json& j, EmdOptions o) {
-  static const std::vector<std::string> keys = {"method",     "cost",         "eps_start",          "eps_final",
-                                                "eps_factor", "candidates",   "max_bids_per_point", "keep_happy",
-                                                "msn_eps",    "msn_iterations"};
   SPA_CHECK(j.is_object(), "emd options must be a JSON object, got {}", j.dump());
-  for (const auto& [k, v] : j.items())
-    SPA_CHECK(std::find(keys.begin(), keys.end(), k) != keys.end(), "config key 'emd.{}' is unknown (valid: {})", k,
-              fmt::join(keys, ", "));
+  check_json_keys(j,
+                  {"method", "cost", "eps_start", "eps_final", "eps_factor", "candidates", "max_bids_per_point",
+                   "keep_happy", "msn_eps", "msn_iterations"},
+                  "config 'emd'");
   o.method = json_get(j, "method", o.method);
   o.cost = json_get(j, "cost", o.cost);
   o.eps_start = json_get(j, "eps_start", o.eps_start);

@@ -42,8 +42,8 @@ void validate_input(const MatX3f& points, const MatX3f& normals) {
             points.rows(), ext[0], ext[1], ext[2]);
 }
 
-// Keeps the faces of components that have input points nearby and are not tiny next to the
-// largest; returns the number of components removed.
+// Keeps the faces of components that have input points nearby, enclose a volume and are not tiny
+// next to the largest unless points support them; returns the number of components removed.
 int drop_far_components(const MatX3f& points, const MatX3f& normals, double cell, double voxel, double min_fraction,
                         int min_points, Mesh* m) {
   const int64_t V = m->num_vertices(), F = m->num_faces();
@@ -101,11 +101,12 @@ int drop_far_components(const MatX3f& points, const MatX3f& normals, double cell
   // detach a real fingertip, while a bubble grows around a single flipped normal. Pockets with
   // negative volume (cavities) always go.
   const int largest = *std::max_element(total.begin(), total.end());
+  const auto plausible = [&](int r) { return 2 * near[r] >= total[r] && volume[r] > 0; };  // r: a root
+  const auto small = [&](int r) { return total[r] < min_fraction * largest; };
   std::vector<int> small_vertices;
   for (int64_t v = 0; v < V; ++v) {
     const int r = find(static_cast<int>(v));
-    if (2 * near[r] >= total[r] && volume[r] > 0 && total[r] < min_fraction * largest)
-      small_vertices.push_back(static_cast<int>(v));
+    if (plausible(r) && small(r)) small_vertices.push_back(static_cast<int>(v));
   }
   std::vector<int> support(V, 0);
   if (!small_vertices.empty() && min_points > 0) {
@@ -126,8 +127,7 @@ int drop_far_components(const MatX3f& points, const MatX3f& normals, double cell
   int removed = 0;
   for (int64_t v = 0; v < V; ++v)
     if (total[v] > 0) {
-      keep[v] = 2 * near[v] >= total[v] && volume[v] > 0 &&
-                (total[v] >= min_fraction * largest || support[v] >= min_points);
+      keep[v] = plausible(static_cast<int>(v)) && (!small(static_cast<int>(v)) || support[v] >= min_points);
       removed += !keep[v];
     }
   if (removed == 0) return 0;
@@ -153,6 +153,8 @@ int drop_far_components(const MatX3f& points, const MatX3f& normals, double cell
 }
 
 Mesh spectral(const MatX3f& points, const MatX3f& normals, const MesherOptions& o, MesherStats* st) {
+  SPA_CHECK(o.project_to_points >= -1 && o.project_to_points <= 1,
+            "reconstruct_surface: project_to_points {} must be -1 (auto), 0 or 1", o.project_to_points);
   SpectralOptions so;
   so.voxel_size = o.voxel_size;
   so.resolution = o.resolution;
@@ -177,8 +179,6 @@ Mesh spectral(const MatX3f& points, const MatX3f& normals, const MesherOptions& 
   // Sparse points (spacing above the voxel): the unscreened solve has smoothed the surface off
   // them, so pull the vertices back (what screening does in Kazhdan 2013). Dense points already
   // pin the level set; projecting them measured neutral at +25 % time (BENCHMARKS "mesh").
-  SPA_CHECK(o.project_to_points >= -1 && o.project_to_points <= 1,
-            "reconstruct_surface: project_to_points {} must be -1 (auto), 0 or 1", o.project_to_points);
   const bool project = o.project_to_points == 1 || (o.project_to_points == -1 && field.spacing > field.view.h);
   if (project && m.num_faces() > 0) {
     t = now_s();

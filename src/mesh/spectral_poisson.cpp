@@ -117,7 +117,7 @@ SpectralField spectral_poisson_field(const MatX3f& points, const MatX3f& normals
   out.spacing = mean_point_spacing(points);
   const double spacing = out.spacing > 0 ? out.spacing : L / std::sqrt(double(N));
 
-  // Voxel: fine enough for thin parts (fingers ~1.5 cm), at most 512 cells along the box; auto
+  // Voxel: fine enough for thin parts (fingers ~1.5 cm), at most 448 cells along the box; auto
   // ties it to the point spacing. Sparse points (spacing > voxel) get their detail back from the
   // vertex projection (mesher.cpp), so the Gaussian stays narrow and only a very coarse grid
   // (the L/96 cap) widens it to bridge the gaps (BENCHMARKS "mesh" has the sweeps).

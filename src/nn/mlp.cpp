@@ -12,18 +12,6 @@ namespace {
 bool contains(const std::vector<int>& v, int x) { return std::find(v.begin(), v.end(), x) != v.end(); }
 }  // namespace
 
-void check_json_keys(const Json& j, const std::vector<std::string>& allowed, const std::string& what) {
-  if (j.is_null()) return;
-  SPA_CHECK(j.is_object(), "{}: expected a JSON object, got {}", what, j.type_name());
-  for (const auto& item : j.items()) {
-    if (std::find(allowed.begin(), allowed.end(), item.key()) == allowed.end()) {
-      std::string valid;
-      for (const auto& a : allowed) valid += (valid.empty() ? "" : ", ") + a;
-      SPA_THROW("{}: unknown key '{}' (valid: {})", what, item.key(), valid);
-    }
-  }
-}
-
 MlpOptions MlpOptions::from_json(const Json& j) { return from_json(j, MlpOptions{}); }
 
 MlpOptions MlpOptions::from_json(const Json& j, const MlpOptions& d) {

@@ -120,7 +120,8 @@ TrainOptions TrainOptions::preset_options(const std::string& name) {
     o.checkpoint_every = 200;
   } else if (name == "cpu") {
     // Measured end to end on the demo subject (docs/BENCHMARKS.md, "cpu preset"): 26 min on 2
-    // cores (geometry 1.3-1.4 steps/s), test CD 1.35 mm vs 2.15 for `demo` and 9.08 for the body.
+    // cores (geometry 1.3-1.4 steps/s), test CD 1.07 mm vs 1.88 for `demo` and 9.08 for the body
+    // (session 4's mesher).
     o.points = 8192;
     o.batch = 2;
     o.stage0_steps = 300;

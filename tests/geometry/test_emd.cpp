@@ -3,7 +3,9 @@
 #include <algorithm>
 #include <numeric>
 
+#include "spa/core/error.h"
 #include "spa/geometry/emd.h"
+#include "spa/geometry/emd_json.h"
 
 namespace spa::geometry {
 namespace {
@@ -37,6 +39,22 @@ bool is_permutation(const torch::Tensor& phi, int64_t n) {
   for (int64_t i = 0; i < n; ++i)
     if (s[i] != i) return false;
   return true;
+}
+
+TEST(EmdOptions, FromJsonSetsKeysAndRejectsUnknownOnes) {
+  const EmdOptions o = emd_options_from_json(Json{{"method", "msn"}, {"eps_final", 0.01}, {"keep_happy", false}});
+  EXPECT_EQ(o.method, "msn");
+  EXPECT_DOUBLE_EQ(o.eps_final, 0.01);
+  EXPECT_FALSE(o.keep_happy);
+  EXPECT_EQ(o.candidates, EmdOptions{}.candidates);  // untouched keys keep the defaults
+  try {
+    emd_options_from_json(Json{{"eps_fnal", 0.01}});
+    ADD_FAILURE() << "an unknown key was accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("eps_fnal"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("eps_final"), std::string::npos) << "lists the valid keys: " << e.what();
+  }
+  EXPECT_THROW(emd_options_from_json(Json::array()), Error);
 }
 
 TEST(Emd, ExactMatchesBruteForcePermutations) {

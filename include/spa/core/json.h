@@ -3,6 +3,7 @@
 #pragma once
 #include <nlohmann/json.hpp>
 #include <string>
+#include <vector>
 
 #include "spa/core/error.h"
 #include "spa/core/fs.h"
@@ -17,6 +18,10 @@ Json merge_patch(Json base, const Json& patch);
 // Parses a JSON file; errors name the file and the parse position.
 Json read_json_file(const fs::path& path);
 void write_json_file(const fs::path& path, const Json& value);  // atomic, pretty-printed
+
+// Rejects keys of `j` that are not in `allowed`, naming the bad key and the valid ones (`what`
+// says whose options they are). A null `j` passes (nothing set).
+void check_json_keys(const Json& j, const std::vector<std::string>& allowed, const std::string& what);
 
 // j[key] as T, or fallback when absent; a present value of the wrong type names the key.
 template <class T>

@@ -54,7 +54,4 @@ TORCH_MODULE(Mlp);
 // Number of trainable scalars in a module (for the parameter-count checks).
 int64_t count_parameters(const torch::nn::Module& module);
 
-// Rejects keys of `j` that are not in `allowed`, naming the bad key and the valid ones.
-void check_json_keys(const Json& j, const std::vector<std::string>& allowed, const std::string& what);
-
 }  // namespace spa::nn
