@@ -64,12 +64,97 @@ PricedKdTree::BestTwo list_best_two(const Candidates& c, int64_t i, const std::v
 // The exact best two objects of person i at the tree's prices: the candidate list when provably
 // exact (objects outside it cost at least cc[K-1] and are priced at least the lowest price, so
 // they cannot beat the list's second best), else the priced tree's search. Returns true when the
-// tree was searched.
+// tree was searched. (MSN's port: its bids must be the dense bids.)
 bool exact_best_two(const PricedKdTree& tree, const Candidates& c, const float* xi, int64_t i,
                     PricedKdTree::BestTwo& b) {
   b = list_best_two(c, i, tree.prices());
   if (c.K >= tree.size() || b.t2 <= c.cost[i * c.K + c.K - 1] + tree.min_price()) return false;
   tree.best_two(xi, b);
+  return true;
+}
+
+// The auction's bidder lists: each person's K nearest objects, grown by the objects a search
+// finds outside the list, and `floor`, a lower bound on the reduced cost c_ij + p_j of every
+// object *outside* the list. Forward-auction prices only rise, so a floor, once computed, stays
+// valid for the rest of the solve; a bid whose list second best t2 is within `slack` of the floor
+// is certified without a search (it is then slack-exact: the person ends (eps + slack)-happy).
+// The old certificate used the global lowest price, which stays near zero while prices near the
+// bidder rise, so 98 % of bids needed a search (BENCHMARKS "kernels").
+struct BidderLists {
+  struct Entry {
+    int32_t slot;
+    float cost;
+  };
+  int capacity = 0;
+  std::vector<Entry> entries;  // [n * capacity], the first len[i] of row i in use
+  std::vector<int32_t> len;
+  std::vector<double> floor;
+  std::vector<int32_t> mark;  // scratch: slots on the list being searched around (tag = person)
+};
+
+BidderLists bidder_lists(const float* x, const PricedKdTree& tree, int64_t n, int K, int growth, bool squared) {
+  BidderLists L;
+  L.capacity = K + growth;
+  L.entries.resize(n * L.capacity);
+  L.len.assign(n, K);
+  L.floor.resize(n);
+  L.mark.assign(n, -1);
+  // Neighbours in slot order: the tree's points are stored by slot, so a KD-tree over them
+  // returns slots directly.
+  std::vector<float> ys(3 * n);
+  for (int64_t j = 0; j < n; ++j)
+    for (int d = 0; d < 3; ++d) ys[3 * j + d] = tree.point(static_cast<int32_t>(j))[d];
+  const KdTree knn(ys.data(), n);
+  const int q = static_cast<int>(std::min<int64_t>(K + 1, n));  // one more: the first floor
+  at::parallel_for(0, n, 256, [&](int64_t begin, int64_t end) {
+    std::vector<int64_t> id(q);
+    std::vector<float> d2(q);
+    for (int64_t i = begin; i < end; ++i) {
+      knn.knn(x + 3 * i, q, id.data(), d2.data());
+      for (int k = 0; k < K; ++k)
+        L.entries[i * L.capacity + k] = {static_cast<int32_t>(id[k]), squared ? d2[k] : std::sqrt(d2[k])};
+      // Every object outside the list costs at least the (K+1)-th neighbour's cost, at price 0.
+      L.floor[i] = q > K ? (squared ? d2[K] : std::sqrt(d2[K])) : kInf;
+    }
+  });
+  return L;
+}
+
+PricedKdTree::BestTwo list_best_two(const BidderLists& L, int64_t i, const std::vector<double>& price) {
+  PricedKdTree::BestTwo b;
+  const BidderLists::Entry* e = L.entries.data() + i * L.capacity;
+  for (int k = 0, m = L.len[i]; k < m; ++k) b.offer(e[k].cost + price[e[k].slot], e[k].slot);
+  return b;
+}
+
+// The bid of person i: its list's best two, certified by the floor, else a search of the objects
+// outside the list that refreshes the floor and adds the ones that beat the list's t2 (at most
+// two per search). Returns true when the tree was searched.
+bool certified_best_two(const PricedKdTree& tree, BidderLists& L, const float* xi, int32_t i, double slack,
+                        bool squared, PricedKdTree::BestTwo& b) {
+  b = list_best_two(L, i, tree.prices());
+  if (b.t2 <= L.floor[i] + slack) return false;
+  BidderLists::Entry* e = L.entries.data() + static_cast<int64_t>(i) * L.capacity;
+  int& m = L.len[i];
+  if (m + 2 > L.capacity) {  // no room to grow: an exact search over everything, floor unchanged
+    tree.best_two(xi, b);
+    return true;
+  }
+  for (int k = 0; k < m; ++k) L.mark[e[k].slot] = i;
+  PricedKdTree::BestTwo out;  // best two outside the list
+  tree.best_two(xi, out, L.mark.data(), i);
+  for (int k = 0; k < m; ++k) L.mark[e[k].slot] = -1;
+  int added = 0;
+  for (auto [t, j] : {std::pair{out.t1, out.j1}, std::pair{out.t2, out.j2}}) {
+    if (j < 0 || !(t < b.t2)) continue;
+    const float* p = tree.point(j);
+    const float d2 = sqdist3(xi, p);
+    e[m++] = {j, squared ? d2 : std::sqrt(d2)};
+    ++added;
+  }
+  // What is left outside costs at least the best outside object not added.
+  L.floor[i] = added ? out.t2 : out.t1;
+  if (added) b = list_best_two(L, i, tree.prices());
   return true;
 }
 
@@ -114,19 +199,17 @@ std::vector<int32_t> auction_assign(const float* x, const float* y, int64_t n, c
   SPA_CHECK(o.eps_final > 0 && o.eps_start >= o.eps_final && o.eps_factor > 1,
             "emd auction: need eps_start >= eps_final > 0 and eps_factor > 1 (got {}, {}, {})", o.eps_start,
             o.eps_final, o.eps_factor);
+  SPA_CHECK(o.certificate_slack >= 0 && o.list_growth >= 2,
+            "emd auction: need certificate_slack >= 0 and list_growth >= 2 (got {}, {})", o.certificate_slack,
+            o.list_growth);
   const bool squared = o.cost == "squared";
   const int K = static_cast<int>(std::min<int64_t>(std::max(o.candidates, 2), n));
-  Candidates c;
-  {
-    KdTree knn_tree(y, n);
-    c = candidate_lists(knn_tree, x, n, K, squared);
-  }
-  // Objects live in the priced tree's slot order from here on (assign/owner hold slots).
+  // Objects live in the priced tree's slot order from here on (assign/owner/lists hold slots).
   PricedKdTree tree(y, n, squared);
-  for (auto& j : c.idx) j = tree.slot_of(j);
+  BidderLists lists = bidder_lists(x, tree, n, K, o.list_growth, squared);
   // Cost scale: the mean nearest-neighbour cost (guarded for coincident sets).
   double scale = 0, extent = 0;
-  for (int64_t i = 0; i < n; ++i) scale += c.cost[i * K];
+  for (int64_t i = 0; i < n; ++i) scale += lists.entries[i * lists.capacity].cost;
   scale /= n;
   for (int64_t i = 0; i < 3 * n; ++i) extent = std::max({extent, std::abs(double(x[i])), std::abs(double(y[i]))});
   scale = std::max({scale, 1e-7 * (squared ? extent * extent : extent), 1e-30});
@@ -135,7 +218,9 @@ std::vector<int32_t> auction_assign(const float* x, const float* y, int64_t n, c
   // Persons bid in the order of their nearest object's slot: consecutive bids touch nearby memory.
   std::vector<int32_t> order(n);
   std::iota(order.begin(), order.end(), 0);
-  std::sort(order.begin(), order.end(), [&](int32_t a, int32_t b) { return c.idx[a * K] < c.idx[b * K]; });
+  std::sort(order.begin(), order.end(), [&](int32_t a, int32_t b) {
+    return lists.entries[a * lists.capacity].slot < lists.entries[b * lists.capacity].slot;
+  });
   std::vector<int32_t> queue(n);
   int64_t bids = 0, fallback = 0;
   int phases = 0;
@@ -144,6 +229,7 @@ std::vector<int32_t> auction_assign(const float* x, const float* y, int64_t n, c
   while (true) {
     const bool last = eps <= eps_final * (1 + 1e-9);
     if (last) eps = eps_final;
+    const double slack = o.certificate_slack * eps;
     ++phases;
     // A new phase keeps every pair that is already eps-happy at the new eps (its object is within
     // eps of the bidder's best at the current prices) and re-auctions only the others; a full
@@ -154,8 +240,10 @@ std::vector<int32_t> auction_assign(const float* x, const float* y, int64_t n, c
         for (int64_t i = b0; i < e0; ++i) {
           const int32_t j = assign[i];
           if (j < 0) continue;
-          PricedKdTree::BestTwo b = list_best_two(c, i, tree.prices());
-          if (K < n && b.t1 > c.cost[i * K + K - 1] + tree.min_price()) tree.best_two(x + 3 * i, b);
+          // The list's best is certified as the best overall (up to the slack) by the floor;
+          // otherwise a read-only search of everything decides.
+          PricedKdTree::BestTwo b = list_best_two(lists, i, tree.prices());
+          if (b.t1 > lists.floor[i] + slack) tree.best_two(x + 3 * i, b);
           const double d2 = sqdist3(x + 3 * i, tree.point(j));
           keep[i] = (squared ? d2 : std::sqrt(d2)) + tree.price(j) <= b.t1 + eps;
         }
@@ -181,7 +269,7 @@ std::vector<int32_t> auction_assign(const float* x, const float* y, int64_t n, c
       head = (head + 1 == n) ? 0 : head + 1;
       --count;
       PricedKdTree::BestTwo b;
-      if (exact_best_two(tree, c, x + 3 * i, i, b)) ++fallback;
+      if (certified_best_two(tree, lists, x + 3 * i, i, slack, squared, b)) ++fallback;
       // Gauss-Seidel bid: raise the price by the bidder's margin + eps, evict the old owner.
       tree.raise_price(b.j1, tree.price(b.j1) + (b.t2 - b.t1) + eps);
       const int32_t prev = owner[b.j1];
@@ -212,7 +300,7 @@ std::vector<int32_t> auction_assign(const float* x, const float* y, int64_t n, c
     std::vector<double> u(n);
     at::parallel_for(0, n, 256, [&](int64_t b0, int64_t e) {
       for (int64_t i = b0; i < e; ++i) {
-        PricedKdTree::BestTwo b = list_best_two(c, i, tree.prices());
+        PricedKdTree::BestTwo b = list_best_two(lists, i, tree.prices());
         tree.best_two(x + 3 * i, b);
         u[i] = b.t1;
       }

@@ -91,7 +91,7 @@ void PricedKdTree::raise_price(int32_t slot, double p) {
   }
 }
 
-int PricedKdTree::best_two(const float* x, BestTwo& b) const {
+int PricedKdTree::best_two(const float* x, BestTwo& b, const int32_t* skip_mark, int32_t skip_tag) const {
   struct Item {
     int32_t node;
     double lb;
@@ -111,6 +111,7 @@ int PricedKdTree::best_two(const float* x, BestTwo& b) const {
       ++leaves;
       for (int32_t s = node.begin; s < node.end; ++s) {
         if (s == b.j1 || s == b.j2) continue;  // primed
+        if (skip_mark && skip_mark[s] == skip_tag) continue;
         const float* p = pts_.data() + 3 * s;
         const float dx = x[0] - p[0], dy = x[1] - p[1], dz = x[2] - p[2];
         const float d2 = dx * dx + dy * dy + dz * dz;

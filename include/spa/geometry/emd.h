@@ -3,14 +3,17 @@
 //
 // Three solvers behind one front end:
 // - "auction" (ours, default): Bertsekas' forward auction with epsilon scaling and Gauss-Seidel
-//   bidding. Each bid needs the best and second-best object of min(c_ij + p_j). The bidder's K
-//   nearest neighbours (cached) give it when provably exact (the list's second best does not
-//   exceed the K-th neighbour's cost plus the lowest price); otherwise a branch-and-bound search
-//   over a KD-tree whose nodes keep their lowest price (priced_kd_tree.h) gives the exact pair.
-//   So every bid is the dense auction's bid, and the result is eps-optimal: mean cost <= optimum
-//   + eps_final. A new phase keeps the pairs still eps-happy at the smaller eps. A bid budget
-//   guards the worst case; leftovers are then matched greedily, so the result is always a
-//   bijection.
+//   bidding. Each bid needs the best and second-best object of min(c_ij + p_j). A bidder keeps a
+//   list (its K nearest objects, grown by what searches find) and a floor: a lower bound on the
+//   reduced cost of every object outside the list, valid for good because prices only rise. The
+//   list answers when its second best is within certificate_slack x eps of the floor; otherwise
+//   a branch-and-bound search over a KD-tree whose nodes keep their lowest price
+//   (priced_kd_tree.h) refreshes the floor and adds the objects that beat the list. Every person
+//   ends (1 + certificate_slack) eps-happy, so the mean cost is at most the optimum +
+//   (1 + certificate_slack) x eps_final x the mean nearest-neighbour cost, which is at most the
+//   optimum itself: 1 % with the defaults. A new phase keeps the pairs still eps-happy at the
+//   smaller eps. A bid budget guards the worst case; leftovers are then matched greedily, so the
+//   result is always a bijection.
 // - "msn": a port of MSN's CUDA auction (the authors' reference): fixed eps (0.002), Jacobi
 //   rounds (50), bid value 3 - |x - y| - price, highest increment wins and evicts; in the last
 //   round every unassigned bidder takes its object without eviction, so targets repeat.
@@ -35,11 +38,14 @@ struct EmdOptions {
   std::string method = "auction";  // auction | msn | exact
   std::string cost = "euclidean";  // euclidean | squared: what the assignment minimises
   // auction: eps scaled from eps_start to eps_final, both relative to the mean nearest-neighbour
-  // cost; mean cost <= optimum + eps_final (each a fraction of that scale).
+  // cost; mean cost <= optimum + (1 + certificate_slack) eps_final (each a fraction of that
+  // scale, which is at most the optimal mean cost: 1 % of the optimum with the defaults).
   double eps_start = 1.0;
-  double eps_final = 0.002;
+  double eps_final = 0.001;
   double eps_factor = 6.0;        // eps divided by this between phases
   int candidates = 16;            // K nearest neighbours cached per bidder
+  double certificate_slack = 9;   // x eps: how far a list's second best may exceed its floor
+  int list_growth = 32;           // room per list for the objects searches add
   double max_bids_per_point = 400;  // per phase; beyond it leftovers are matched greedily
   bool keep_happy = true;           // a new phase keeps the pairs still eps-happy (else: full reset)
   // msn: the authors' settings (eps 0.002 at training time, 50 iterations).
@@ -54,7 +60,7 @@ struct EmdOptions {
 struct EmdStats {
   double seconds = 0;
   int64_t bids = 0;               // auction / msn bids over the batch
-  int64_t fallback_searches = 0;  // bids that needed the global KD-tree search
+  int64_t fallback_searches = 0;  // bids that needed a KD-tree search (the list was not certified)
   int64_t greedy_repaired = 0;    // points matched by the leftover pass (0 when the auction finished)
   int phases = 0;
   int exact_rounds = 0;           // exact: network simplex solves (arc generation rounds)

@@ -52,8 +52,10 @@ class PricedKdTree {
   };
   // Exact best two slots of cost(x, y_j) + p_j over all objects. `best` may arrive primed with
   // known slots and their values (a bidder's candidate list): those slots are not counted twice,
-  // and a tight t2 prunes the search from the start. Returns the number of leaves visited.
-  int best_two(const float* x, BestTwo& best) const;
+  // and a tight t2 prunes the search from the start. With skip_mark, slots s whose
+  // skip_mark[s] == skip_tag are left out (the objects already on a bidder's list). Returns the
+  // number of leaves visited.
+  int best_two(const float* x, BestTwo& best, const int32_t* skip_mark = nullptr, int32_t skip_tag = -1) const;
 
  private:
   struct Node {
