@@ -240,12 +240,12 @@ std::vector<int32_t> auction_assign(const float* x, const float* y, int64_t n, c
         for (int64_t i = b0; i < e0; ++i) {
           const int32_t j = assign[i];
           if (j < 0) continue;
-          // The list's best is certified as the best overall (up to the slack) by the floor;
-          // otherwise a read-only search of everything decides.
-          PricedKdTree::BestTwo b = list_best_two(lists, i, tree.prices());
-          if (b.t1 > lists.floor[i] + slack) tree.best_two(x + 3 * i, b);
+          // The best over all objects is at least min(list best, floor): no search needed (a
+          // pair this cannot certify re-bids instead, which costs less than a search here).
+          const PricedKdTree::BestTwo b = list_best_two(lists, i, tree.prices());
+          const double best = std::min(b.t1, lists.floor[i] + slack);
           const double d2 = sqdist3(x + 3 * i, tree.point(j));
-          keep[i] = (squared ? d2 : std::sqrt(d2)) + tree.price(j) <= b.t1 + eps;
+          keep[i] = (squared ? d2 : std::sqrt(d2)) + tree.price(j) <= best + eps;
         }
       });
     }

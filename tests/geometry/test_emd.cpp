@@ -42,10 +42,16 @@ bool is_permutation(const torch::Tensor& phi, int64_t n) {
 }
 
 TEST(EmdOptions, FromJsonSetsKeysAndRejectsUnknownOnes) {
-  const EmdOptions o = emd_options_from_json(Json{{"method", "msn"}, {"eps_final", 0.01}, {"keep_happy", false}});
+  const EmdOptions o = emd_options_from_json(Json{{"method", "msn"},
+                                                  {"eps_final", 0.01},
+                                                  {"keep_happy", false},
+                                                  {"certificate_slack", 2.5},
+                                                  {"list_growth", 4}});
   EXPECT_EQ(o.method, "msn");
   EXPECT_DOUBLE_EQ(o.eps_final, 0.01);
   EXPECT_FALSE(o.keep_happy);
+  EXPECT_DOUBLE_EQ(o.certificate_slack, 2.5);
+  EXPECT_EQ(o.list_growth, 4);
   EXPECT_EQ(o.candidates, EmdOptions{}.candidates);  // untouched keys keep the defaults
   try {
     emd_options_from_json(Json{{"eps_fnal", 0.01}});
@@ -111,6 +117,50 @@ TEST(Emd, AuctionNearExactOnSurfaceLikeSets) {
   ASSERT_TRUE(is_permutation(phi2, n));
   EXPECT_GT(st2.fallback_searches, 0);
   EXPECT_LT(mean_cost(x, y, phi2), opt * 1.01);
+}
+
+TEST(Emd, FloorCertificateKeepsTheGuaranteeAndSavesSearches) {
+  // A template far from its scan (y widened and shifted by several spacings), so the optimal
+  // partners often lie outside the 16-nearest lists and the floors must send bids to a search.
+  // The certified lists must give the guarantee of emd.h (mean <= optimum x (1 + (1 + slack)
+  // eps_final), since the eps scale is at most the optimum) whatever the slack, and with the
+  // default slack most bids must need no search. A tiny list_growth forces the no-room path (an
+  // exact search without growing the list).
+  torch::manual_seed(15);
+  const int64_t n = 1500;
+  auto sphere = [&](int64_t m) {
+    auto v = torch::randn({1, m, 3});
+    return v / v.norm(2, -1, true);
+  };
+  auto x = sphere(n) + 0.02 * torch::randn({1, n, 3});
+  auto y = sphere(n) * torch::tensor({1.1f, 1.0f, 1.1f}) + torch::tensor({0.15f, 0.0f, 0.0f});
+  const double opt = mean_cost(x, y, exact_assignment(x, y));
+  struct Case {
+    double slack;
+    int growth;
+    double eps_final;
+  };
+  for (const Case c : {Case{0, 32, 0.01}, Case{9, 32, 0.001}, Case{9, 2, 0.001}, Case{50, 32, 0.0002}}) {
+    EmdOptions o;
+    o.certificate_slack = c.slack;
+    o.list_growth = c.growth;
+    o.eps_final = c.eps_final;
+    EmdStats st;
+    auto phi = emd_assignment(x, y, o, &st);
+    ASSERT_TRUE(is_permutation(phi, n)) << "slack " << c.slack;
+    EXPECT_EQ(st.greedy_repaired, 0);
+    const double ours = mean_cost(x, y, phi);
+    EXPECT_GE(ours, opt * (1 - 1e-6));
+    EXPECT_LE(ours, opt * (1 + (1 + c.slack) * c.eps_final) + 1e-7)
+        << "slack " << c.slack << " growth " << c.growth << ": ours " << ours << " exact " << opt;
+    if (c.slack == 9 && c.growth == 32) EXPECT_LT(st.fallback_searches, st.bids / 4) << st.bids << " bids";
+  }
+  EmdOptions bad;
+  bad.certificate_slack = -1;
+  EXPECT_THROW(emd_assignment(x, y, bad), Error);
+  bad = EmdOptions{};
+  bad.list_growth = 1;
+  EXPECT_THROW(emd_assignment(x, y, bad), Error);
 }
 
 TEST(Emd, AuctionNearExactOnMismatchedSets) {

@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 
@@ -77,6 +78,36 @@ TEST(PricedKdTree, BestTwoMatchesBruteForceAsPricesRise) {
         EXPECT_NEAR(primed.t2, ref.t2, 1e-6);  // distances in float
       }
     }
+  }
+}
+
+TEST(PricedKdTree, SearchSkipsMarkedSlots) {
+  // The auction's floor search: the best two among the objects *not* on a bidder's list.
+  std::mt19937 rng(9);
+  std::uniform_real_distribution<float> u(-1, 1);
+  const int64_t n = 1500;
+  std::vector<float> y(3 * n);
+  for (auto& v : y) v = u(rng);
+  PricedKdTree tree(y.data(), n, false);
+  std::exponential_distribution<double> raise(30.0);
+  for (int32_t s = 0; s < n; ++s) tree.raise_price(s, raise(rng));
+  std::vector<int32_t> mark(n, -1);
+  for (int q = 0; q < 50; ++q) {
+    const float x[3] = {u(rng), u(rng), u(rng)};
+    // Mark the 12 best objects (a list), tagged with the query number.
+    std::vector<std::pair<double, int32_t>> all;
+    for (int32_t j = 0; j < n; ++j) {
+      double d2 = 0;
+      for (int d = 0; d < 3; ++d) d2 += std::pow(double(x[d]) - y[3 * j + d], 2);
+      all.push_back({std::sqrt(d2) + tree.price(tree.slot_of(j)), tree.slot_of(j)});
+    }
+    std::sort(all.begin(), all.end());
+    for (int k = 0; k < 12; ++k) mark[all[k].second] = q;
+    PricedKdTree::BestTwo got;
+    tree.best_two(x, got, mark.data(), q);
+    EXPECT_EQ(got.j1, all[12].second) << "query " << q;
+    EXPECT_NEAR(got.t1, all[12].first, 1e-6);
+    EXPECT_NEAR(got.t2, all[13].first, 1e-6);
   }
 }
 
