@@ -211,7 +211,7 @@ int bench_kernels(const Args& args) {
     table.add({"EMD ours (auction, eps scaling)", fmt::format("{} x {}", n, n), secs(to.median_s),
                secs(tm.median_s), fmt::format("{:.2f}x", tm.median_s / to.median_s),
                fmt::format("vs MSN port; distinct {:.2f} %, mean distance / dual lower bound {} (optimum lies between); "
-                           "{} bids/call, {} global searches",
+                           "{} bids/call, {} KD-tree searches",
                            100 * geometry::distinct_fraction(po, n).item<double>(), f4(ours / sb.lower_bound),
                            so.bids / (reps + 1), so.fallback_searches / (reps + 1))});
     table.add({"EMD MSN port (eps 0.002, 50 it.)", fmt::format("{} x {}", n, n), secs(tm.median_s), "-", "-",
@@ -237,7 +237,7 @@ int bench_kernels(const Args& args) {
     auto tm = time_it([&] { pm = geometry::auction_msn(xm, ym, 0.002, 50); }, quick ? 1 : 3);
     table.add({"EMD ours, mismatched sets", fmt::format("{} x {}", nm, nm), secs(to.median_s), secs(tm.median_s),
                fmt::format("{:.3f}x", tm.median_s / to.median_s),
-               fmt::format("vs MSN port; mean distance ours {} vs MSN {} (MSN distinct {:.1f} %); {} global searches",
+               fmt::format("vs MSN port; mean distance ours {} vs MSN {} (MSN distinct {:.1f} %); {} KD-tree searches",
                            f4(mean_dist(xm, ym, po)), f4(mean_dist(xm, ym, pm)),
                            100 * geometry::distinct_fraction(pm, nm).item<double>(), so.fallback_searches)});
   }

@@ -32,6 +32,12 @@ double brute_force_optimum(const torch::Tensor& x, const torch::Tensor& y, bool 
   return best / n;
 }
 
+// m random points on the unit sphere, [1,m,3] (from the global torch seed).
+torch::Tensor sphere_points(int64_t m) {
+  auto v = torch::randn({1, m, 3});
+  return v / v.norm(2, -1, true);
+}
+
 bool is_permutation(const torch::Tensor& phi, int64_t n) {
   auto v = phi.flatten().to(torch::kCPU);
   std::vector<int64_t> s(v.data_ptr<int64_t>(), v.data_ptr<int64_t>() + v.numel());
@@ -86,12 +92,8 @@ TEST(Emd, AuctionNearExactOnSurfaceLikeSets) {
   // Two independent samples of a sphere shell, one slightly deformed: like prediction vs scan.
   torch::manual_seed(11);
   const int64_t n = 600;
-  auto sphere = [&](int64_t m) {
-    auto v = torch::randn({1, m, 3});
-    return v / v.norm(2, -1, true);
-  };
-  auto x = sphere(n) * 1.02 + 0.01 * torch::randn({1, n, 3});
-  auto y = sphere(n);
+  auto x = sphere_points(n) * 1.02 + 0.01 * torch::randn({1, n, 3});
+  auto y = sphere_points(n);
   EmdStats st;
   auto phi = emd_assignment(x, y, {}, &st);
   ASSERT_TRUE(is_permutation(phi, n));
@@ -128,12 +130,8 @@ TEST(Emd, FloorCertificateKeepsTheGuaranteeAndSavesSearches) {
   // exact search without growing the list).
   torch::manual_seed(15);
   const int64_t n = 1500;
-  auto sphere = [&](int64_t m) {
-    auto v = torch::randn({1, m, 3});
-    return v / v.norm(2, -1, true);
-  };
-  auto x = sphere(n) + 0.02 * torch::randn({1, n, 3});
-  auto y = sphere(n) * torch::tensor({1.1f, 1.0f, 1.1f}) + torch::tensor({0.15f, 0.0f, 0.0f});
+  auto x = sphere_points(n) + 0.02 * torch::randn({1, n, 3});
+  auto y = sphere_points(n) * torch::tensor({1.1f, 1.0f, 1.1f}) + torch::tensor({0.15f, 0.0f, 0.0f});
   const double opt = mean_cost(x, y, exact_assignment(x, y));
   struct Case {
     double slack;
