@@ -26,53 +26,6 @@ inline float sqdist3(const float* a, const float* b) {
   return dx * dx + dy * dy + dz * dz;
 }
 
-// K nearest objects of every person with their costs, ascending (the bidders' candidate lists).
-struct Candidates {
-  int K = 0;
-  std::vector<int32_t> idx;  // [n*K]
-  std::vector<float> cost;   // [n*K]
-};
-
-Candidates candidate_lists(const KdTree& tree, const float* x, int64_t n, int K, bool squared) {
-  Candidates c;
-  c.K = K;
-  c.idx.resize(n * K);
-  c.cost.resize(n * K);
-  at::parallel_for(0, n, 256, [&](int64_t begin, int64_t end) {
-    std::vector<int64_t> id(K);
-    std::vector<float> d2(K);
-    for (int64_t i = begin; i < end; ++i) {
-      tree.knn(x + 3 * i, K, id.data(), d2.data());
-      for (int k = 0; k < K; ++k) {
-        c.idx[i * K + k] = static_cast<int32_t>(id[k]);
-        c.cost[i * K + k] = squared ? d2[k] : std::sqrt(d2[k]);
-      }
-    }
-  });
-  return c;
-}
-
-// Best two of a bidder's candidate list at the current prices (slots; the priced tree's prices).
-PricedKdTree::BestTwo list_best_two(const Candidates& c, int64_t i, const std::vector<double>& price) {
-  PricedKdTree::BestTwo b;
-  const int32_t* id = c.idx.data() + i * c.K;
-  const float* cc = c.cost.data() + i * c.K;
-  for (int k = 0; k < c.K; ++k) b.offer(cc[k] + price[id[k]], id[k]);
-  return b;
-}
-
-// The exact best two objects of person i at the tree's prices: the candidate list when provably
-// exact (objects outside it cost at least cc[K-1] and are priced at least the lowest price, so
-// they cannot beat the list's second best), else the priced tree's search. Returns true when the
-// tree was searched. (MSN's port: its bids must be the dense bids.)
-bool exact_best_two(const PricedKdTree& tree, const Candidates& c, const float* xi, int64_t i,
-                    PricedKdTree::BestTwo& b) {
-  b = list_best_two(c, i, tree.prices());
-  if (c.K >= tree.size() || b.t2 <= c.cost[i * c.K + c.K - 1] + tree.min_price()) return false;
-  tree.best_two(xi, b);
-  return true;
-}
-
 // The auction's bidder lists: each person's K nearest objects, grown by the objects a search
 // finds outside the list, and `floor`, a lower bound on the reduced cost c_ij + p_j of every
 // object *outside* the list. Forward-auction prices only rise, so a floor, once computed, stays
@@ -98,13 +51,10 @@ BidderLists bidder_lists(const float* x, const PricedKdTree& tree, int64_t n, in
   L.entries.resize(n * L.capacity);
   L.len.assign(n, K);
   L.floor.resize(n);
-  L.mark.assign(n, -1);
-  // Neighbours in slot order: the tree's points are stored by slot, so a KD-tree over them
-  // returns slots directly.
-  std::vector<float> ys(3 * n);
-  for (int64_t j = 0; j < n; ++j)
-    for (int d = 0; d < 3; ++d) ys[3 * j + d] = tree.point(static_cast<int32_t>(j))[d];
-  const KdTree knn(ys.data(), n);
+  L.mark.assign(growth > 0 ? n : 0, -1);  // only a list that can grow is ever searched around
+  // Neighbours in slot order: the tree stores its points contiguously by slot, so a KD-tree
+  // over that buffer returns slots directly.
+  const KdTree knn(tree.point(0), n);
   const int q = static_cast<int>(std::min<int64_t>(K + 1, n));  // one more: the first floor
   at::parallel_for(0, n, 256, [&](int64_t begin, int64_t end) {
     std::vector<int64_t> id(q);
@@ -125,6 +75,17 @@ PricedKdTree::BestTwo list_best_two(const BidderLists& L, int64_t i, const std::
   const BidderLists::Entry* e = L.entries.data() + i * L.capacity;
   for (int k = 0, m = L.len[i]; k < m; ++k) b.offer(e[k].cost + price[e[k].slot], e[k].slot);
   return b;
+}
+
+// The exact best two objects of person i at the tree's prices, without touching the lists (so
+// it is safe in MSN's parallel bids): the list when its second best is within the floor, else a
+// search of everything. Returns true when the tree was searched.
+bool exact_best_two(const PricedKdTree& tree, const BidderLists& L, const float* xi, int64_t i,
+                    PricedKdTree::BestTwo& b) {
+  b = list_best_two(L, i, tree.prices());
+  if (b.t2 <= L.floor[i]) return false;
+  tree.best_two(xi, b);
+  return true;
 }
 
 // The bid of person i: its list's best two, certified by the floor, else a search of the objects
@@ -325,13 +286,9 @@ std::vector<int32_t> msn_assign(const float* x, const float* y, int64_t n, doubl
   const int K = static_cast<int>(std::min<int64_t>(16, n));
   // MSN bids with value 3 - |x - y| - price; the best pair of that is the best pair of |x - y| + price,
   // found exactly (list or priced-tree search) so this equals MSN's dense bid. Objects are slots.
-  Candidates c;
-  {
-    KdTree knn_tree(y, n);
-    c = candidate_lists(knn_tree, x, n, K, /*squared=*/false);
-  }
+  // MSN's prices only rise too, so the lists' first floors stay valid; the lists never grow.
   PricedKdTree tree(y, n, /*squared=*/false);
-  for (auto& j : c.idx) j = tree.slot_of(j);
+  const BidderLists lists = bidder_lists(x, tree, n, K, /*growth=*/0, /*squared=*/false);
   std::vector<int32_t> bid(n, -1);
   std::vector<double> inc(n, 0.0), max_inc(n, 0.0);
   std::vector<int32_t> max_idx(n, -1), unass;
@@ -348,7 +305,7 @@ std::vector<int32_t> msn_assign(const float* x, const float* y, int64_t n, doubl
       for (int64_t u = b0; u < e; ++u) {
         const int32_t i = unass[u];
         PricedKdTree::BestTwo b;
-        if (exact_best_two(tree, c, x + 3 * i, i, b)) ++fallback;
+        if (exact_best_two(tree, lists, x + 3 * i, i, b)) ++fallback;
         if (!std::isfinite(b.t2)) b.t2 = b.t1 + 1e9 - 3;  // MSN: better starts at -1e9
         bid[i] = b.j1;
         inc[i] = (b.t2 - b.t1) + eps;  // best - better + eps

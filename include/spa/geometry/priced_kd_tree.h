@@ -25,6 +25,7 @@ class PricedKdTree {
   int32_t index_of(int32_t slot) const { return index_[slot]; }
   int32_t slot_of(int32_t index) const { return slot_[index]; }
   double price(int32_t slot) const { return price_[slot]; }
+  // Points are stored contiguously by slot: point(0) is the whole [n,3] buffer in slot order.
   const float* point(int32_t slot) const { return pts_.data() + 3 * slot; }
   const std::vector<double>& prices() const { return price_; }  // by slot
   double min_price() const { return node_min_[0]; }
