@@ -217,6 +217,17 @@ int bench_kernels(const Args& args) {
     table.add({"EMD MSN port (eps 0.002, 50 it.)", fmt::format("{} x {}", n, n), secs(tm.median_s), "-", "-",
                fmt::format("distinct {:.2f} %, mean distance / ours' lower bound {} (biased low by repeats)",
                            100 * geometry::distinct_fraction(pm, n).item<double>(), f4(msn / sb.lower_bound))});
+    // Where the bids go: one row per eps phase of a single call (the dual-bound run).
+    const double per_pt = 1.0 / static_cast<double>(n);
+    for (size_t k = 0; k < sb.phase_log.size(); ++k) {
+      const geometry::EmdPhase& p = sb.phase_log[k];
+      table.add({fmt::format("EMD ours, phase {} of {}", k + 1, sb.phase_log.size()), fmt::format("{} x {}", n, n),
+                 secs(p.seconds), "-", "-",
+                 fmt::format("eps {:.3g} x mean NN cost; {} persons re-auctioned; {:.2f} bids/point, {:.0f} % of "
+                             "them while <= 0.5 % were unassigned; {:.2f} searches/point",
+                             p.eps, p.started, p.bids * per_pt, p.bids ? 100.0 * p.tail_bids / p.bids : 0.0,
+                             p.searches * per_pt)});
+    }
     // batch of 8 frames (the (ref) batch), items in parallel
     auto xb = x.expand({8, n, 3}).contiguous(), yb = y.expand({8, n, 3}).contiguous();
     auto tb = time_it([&] { geometry::emd_assignment(xb, yb, ours_opts); }, 1);

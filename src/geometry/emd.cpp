@@ -186,12 +186,16 @@ std::vector<int32_t> auction_assign(const float* x, const float* y, int64_t n, c
   int64_t bids = 0, fallback = 0;
   int phases = 0;
   bool budget_hit = false;
+  std::vector<EmdPhase> log;
+  const int64_t tail_at = n / 200;  // "tail": at most 0.5 % of the persons left (EmdPhase::tail_bids)
   const int64_t budget = static_cast<int64_t>(o.max_bids_per_point * static_cast<double>(n)) + n;
   while (true) {
     const bool last = eps <= eps_final * (1 + 1e-9);
     if (last) eps = eps_final;
     const double slack = o.certificate_slack * eps;
     ++phases;
+    const auto phase_t0 = std::chrono::steady_clock::now();
+    const int64_t phase_searches0 = fallback;
     // A new phase keeps every pair that is already eps-happy at the new eps (its object is within
     // eps of the bidder's best at the current prices) and re-auctions only the others; a full
     // reset would re-bid all n persons each phase. The check is read-only, so it runs in parallel.
@@ -220,12 +224,14 @@ std::vector<int32_t> auction_assign(const float* x, const float* y, int64_t n, c
         queue[count++] = i;
       }
     }
-    int64_t phase_bids = 0;
+    int64_t phase_bids = 0, tail_bids = 0;
+    const int64_t started = count;
     while (count > 0) {
       if (phase_bids >= budget) {
         budget_hit = true;
         break;
       }
+      if (count <= tail_at) ++tail_bids;
       const int32_t i = queue[head];
       head = (head + 1 == n) ? 0 : head + 1;
       --count;
@@ -244,6 +250,8 @@ std::vector<int32_t> auction_assign(const float* x, const float* y, int64_t n, c
       ++phase_bids;
     }
     bids += phase_bids;
+    log.push_back({eps / scale, started, phase_bids, tail_bids, fallback - phase_searches0,
+                   std::chrono::duration<double>(std::chrono::steady_clock::now() - phase_t0).count()});
     if (budget_hit || last) break;
     eps /= o.eps_factor;
   }
@@ -276,6 +284,7 @@ std::vector<int32_t> auction_assign(const float* x, const float* y, int64_t n, c
     s->fallback_searches += fallback;
     s->greedy_repaired += repaired;
     s->phases = std::max(s->phases, phases);
+    s->phase_log = std::move(log);
   }
   return assign;
 }
@@ -508,6 +517,18 @@ torch::Tensor solve_batch(const torch::Tensor& x, const torch::Tensor& y, Method
       stats->phases = std::max(stats->phases, s.phases);
       stats->exact_rounds = std::max(stats->exact_rounds, s.exact_rounds);
       stats->lower_bound += s.lower_bound;
+      // Phase logs add up by phase index (batch items run the same eps schedule).
+      if (stats->phase_log.size() < s.phase_log.size()) stats->phase_log.resize(s.phase_log.size());
+      for (size_t k = 0; k < s.phase_log.size(); ++k) {
+        EmdPhase& p = stats->phase_log[k];
+        const EmdPhase& q = s.phase_log[k];
+        p.eps = q.eps;
+        p.started += q.started;
+        p.bids += q.bids;
+        p.tail_bids += q.tail_bids;
+        p.searches += q.searches;
+        p.seconds += q.seconds;
+      }
     }
     stats->seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   }

@@ -121,6 +121,38 @@ TEST(Emd, AuctionNearExactOnSurfaceLikeSets) {
   EXPECT_LT(mean_cost(x, y, phi2), opt * 1.01);
 }
 
+TEST(Emd, PhaseLogAccountsForEveryBid) {
+  torch::manual_seed(5);
+  const int64_t n = 1000;
+  auto x = sphere_points(n) * 1.05;
+  auto y = sphere_points(n);
+  EmdStats st;
+  emd_assignment(x, y, {}, &st);
+  ASSERT_EQ(static_cast<int>(st.phase_log.size()), st.phases);
+  int64_t bids = 0, searches = 0;
+  for (size_t k = 0; k < st.phase_log.size(); ++k) {
+    const EmdPhase& p = st.phase_log[k];
+    bids += p.bids;
+    searches += p.searches;
+    EXPECT_GE(p.bids, p.started) << "phase " << k;  // every re-auctioned person bids at least once
+    EXPECT_LE(p.tail_bids, p.bids);
+    EXPECT_GE(p.seconds, 0);
+    if (k > 0) EXPECT_LT(p.eps, st.phase_log[k - 1].eps);
+  }
+  EXPECT_EQ(st.phase_log.front().started, n);  // the first phase auctions everyone
+  EXPECT_DOUBLE_EQ(st.phase_log.back().eps, EmdOptions{}.eps_final);
+  EXPECT_EQ(bids, st.bids);
+  EXPECT_EQ(searches, st.fallback_searches);
+  // A batch of two identical items: the logs add up by phase index.
+  EmdStats sb;
+  emd_assignment(torch::cat({x, x}), torch::cat({y, y}), {}, &sb);
+  ASSERT_EQ(sb.phase_log.size(), st.phase_log.size());
+  for (size_t k = 0; k < st.phase_log.size(); ++k) {
+    EXPECT_EQ(sb.phase_log[k].bids, 2 * st.phase_log[k].bids);
+    EXPECT_EQ(sb.phase_log[k].tail_bids, 2 * st.phase_log[k].tail_bids);
+  }
+}
+
 TEST(Emd, FloorCertificateKeepsTheGuaranteeAndSavesSearches) {
   // A template far from its scan (y widened and shifted by several spacings), so the optimal
   // partners often lie outside the 16-nearest lists and the floors must send bids to a search.

@@ -57,6 +57,16 @@ struct EmdOptions {
   bool dual_bound = false;
 };
 
+// One eps phase of our auction (EmdStats::phase_log; summed over batch items by phase index).
+struct EmdPhase {
+  double eps = 0;            // this phase's eps, relative to the mean nearest-neighbour cost
+  int64_t started = 0;       // persons re-auctioned (not kept from the previous phase)
+  int64_t bids = 0;
+  int64_t tail_bids = 0;     // bids made while at most 0.5 % of the persons were unassigned
+  int64_t searches = 0;      // bids that needed a KD-tree search
+  double seconds = 0;
+};
+
 struct EmdStats {
   double seconds = 0;
   int64_t bids = 0;               // auction / msn bids over the batch
@@ -65,6 +75,7 @@ struct EmdStats {
   int phases = 0;
   int exact_rounds = 0;           // exact: network simplex solves (arc generation rounds)
   double lower_bound = 0;         // auction with dual_bound: sum over batch items of the bound on the optimal mean cost
+  std::vector<EmdPhase> phase_log;  // auction: where the bids go, phase by phase
 };
 
 // x [B,N,3], y [B,M,3] (any floating dtype / device; solved on the CPU in float32, batch items in
