@@ -14,6 +14,7 @@
 #include "spa/core/log.h"
 #include "spa/core/progress.h"
 #include "spa/pipeline/evaluate.h"
+#include "spa/train/train_options.h"
 
 namespace spa::bench {
 namespace {
@@ -109,9 +110,13 @@ int bench_paper(const Args& args) {
     variants.push_back({label("w/o Chamfer", ap), Json{{"loss", {{"chamfer", false}}}}, "ablation2", ap});
     variants.push_back({label("w/o normal", ap), Json{{"loss", {{"normal", false}}}}, "ablation3", ap});
     variants.push_back({label("w/o reg", ap), Json{{"loss", {{"lbs_reg", false}, {"offset_reg", false}}}}, "ablation4", ap});
-    // Not an ablation: the EMD term solved by our bijective auction instead of MSN's (the
-    // training default, as in the authors' code), to tell the solver from the term.
-    variants.push_back({label("EMD by our auction", ap), Json{{"emd", {{"method", "auction"}}}}, "ablation5", ap});
+    // Not an ablation: the EMD term solved by the other assignment solver than the preset's (MSN's,
+    // the authors', in demo and paper; our bijective auction in cpu), to tell the solver from the term.
+    const bool ours_default = train::TrainOptions::preset_options(ap).emd.value("method", "msn") == "auction";
+    if (ours_default)
+      variants.push_back({label("EMD by MSN's auction", ap), Json{{"emd", {{"method", "msn"}}}}, "ablation5_msn", ap});
+    else
+      variants.push_back({label("EMD by our auction", ap), Json{{"emd", {{"method", "auction"}}}}, "ablation5", ap});
   }
   std::vector<std::string> quick_subject_args;
   if (quick)

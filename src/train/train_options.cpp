@@ -119,9 +119,9 @@ TrainOptions TrainOptions::preset_options(const std::string& name) {
     o.appearance_points = 51200;
     o.checkpoint_every = 200;
   } else if (name == "cpu") {
-    // Measured end to end on the demo subject (docs/BENCHMARKS.md, "cpu preset"): 26 min on 2
-    // cores (geometry 1.3-1.4 steps/s), test CD 1.07 mm vs 1.88 for `demo` and 9.08 for the body
-    // (session 4's mesher).
+    // Measured end to end on the demo subject (docs/BENCHMARKS.md, "cpu preset") with MSN's EMD
+    // solver: 26 min on 2 cores (geometry 1.3-1.4 steps/s), test CD 1.07 mm vs 1.88 for `demo` and
+    // 9.08 for the body (session 4's mesher). With our auction (below) geometry runs 0.85 steps/s.
     o.points = 8192;
     o.batch = 2;
     o.stage0_steps = 300;
@@ -133,6 +133,10 @@ TrainOptions TrainOptions::preset_options(const std::string& name) {
     o.appearance_steps = 300;
     o.appearance_points = 8192;
     o.checkpoint_every = 100;
+    // Our bijective auction instead of MSN's (the authors'): on both synthetic subjects it cut the
+    // hands' CD by 31-38 % for +1-5 % whole-body CD, at 1.6x the training time (BENCHMARKS "EMD at
+    // the cpu preset"). eps_final 0.03 measured as good as 0.001 there, and 8 % faster.
+    o.emd = Json{{"method", "auction"}, {"eps_final", 0.03}};
   } else if (name == "demo") {
     o.points = 4096;
     o.batch = 2;

@@ -16,6 +16,14 @@ TrainOptions tiny() { return TrainOptions::preset_options("tiny"); }
 TEST(TrainOptions, PresetsResolveAndUnknownKeysAreErrors) {
   for (const auto& p : TrainOptions::preset_names()) EXPECT_EQ(TrainOptions::preset_options(p).preset, p);
   EXPECT_THROW(TrainOptions::preset_options("huge"), Error);
+  // The cpu preset trains with our auction; the paper preset keeps the authors' (MSN's).
+  EXPECT_EQ(TrainOptions::preset_options("cpu").emd.at("method"), "auction");
+  EXPECT_EQ(TrainOptions::preset_options("paper").emd.at("method"), "msn");
+  EXPECT_EQ(TrainOptions::preset_options("demo").emd.at("method"), "msn");
+  // A config patches the preset's solver settings rather than replacing them.
+  const auto msn = TrainOptions::resolve("cpu", Json{{"emd", {{"method", "msn"}}}}, "test");
+  EXPECT_EQ(msn.emd.at("method"), "msn");
+  EXPECT_DOUBLE_EQ(msn.emd.at("eps_final").get<double>(), 0.03);
   auto o = TrainOptions::resolve("tiny", Json{{"points", 256}, {"loss", {{"emd", false}}}}, "test");
   EXPECT_EQ(o.points, 256);
   EXPECT_FALSE(o.loss.emd);
