@@ -57,7 +57,8 @@ struct EmdOptions {
   bool dual_bound = false;
 };
 
-// One eps phase of our auction (EmdStats::phase_log; summed over batch items by phase index).
+// One eps phase of our auction (EmdStats::phase_log). Like the other counters, the log adds up
+// over batch items and over calls that share an EmdStats, by phase index.
 struct EmdPhase {
   double eps = 0;            // this phase's eps, relative to the mean nearest-neighbour cost
   int64_t started = 0;       // persons re-auctioned (not kept from the previous phase)
