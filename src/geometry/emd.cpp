@@ -119,6 +119,21 @@ bool certified_best_two(const PricedKdTree& tree, BidderLists& L, const float* x
   return true;
 }
 
+// Adds a phase log into another by phase index (batch items and calls run the same eps schedule).
+void add_phase_log(std::vector<EmdPhase>& into, const std::vector<EmdPhase>& from) {
+  if (into.size() < from.size()) into.resize(from.size());
+  for (size_t k = 0; k < from.size(); ++k) {
+    EmdPhase& p = into[k];
+    const EmdPhase& q = from[k];
+    p.eps = q.eps;
+    p.started += q.started;
+    p.bids += q.bids;
+    p.tail_bids += q.tail_bids;
+    p.searches += q.searches;
+    p.seconds += q.seconds;
+  }
+}
+
 // Greedy completion: each unassigned person takes the cheapest free object (bijection repair).
 int64_t greedy_complete(const float* x, const float* y, int64_t n, bool squared, std::vector<int32_t>& assign,
                         std::vector<int32_t>& owner) {
@@ -284,7 +299,7 @@ std::vector<int32_t> auction_assign(const float* x, const float* y, int64_t n, c
     s->fallback_searches += fallback;
     s->greedy_repaired += repaired;
     s->phases = std::max(s->phases, phases);
-    s->phase_log = std::move(log);
+    add_phase_log(s->phase_log, log);
   }
   return assign;
 }
@@ -517,18 +532,7 @@ torch::Tensor solve_batch(const torch::Tensor& x, const torch::Tensor& y, Method
       stats->phases = std::max(stats->phases, s.phases);
       stats->exact_rounds = std::max(stats->exact_rounds, s.exact_rounds);
       stats->lower_bound += s.lower_bound;
-      // Phase logs add up by phase index (batch items run the same eps schedule).
-      if (stats->phase_log.size() < s.phase_log.size()) stats->phase_log.resize(s.phase_log.size());
-      for (size_t k = 0; k < s.phase_log.size(); ++k) {
-        EmdPhase& p = stats->phase_log[k];
-        const EmdPhase& q = s.phase_log[k];
-        p.eps = q.eps;
-        p.started += q.started;
-        p.bids += q.bids;
-        p.tail_bids += q.tail_bids;
-        p.searches += q.searches;
-        p.seconds += q.seconds;
-      }
+      add_phase_log(stats->phase_log, s.phase_log);
     }
     stats->seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   }

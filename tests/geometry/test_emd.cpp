@@ -151,6 +151,13 @@ TEST(Emd, PhaseLogAccountsForEveryBid) {
     EXPECT_EQ(sb.phase_log[k].bids, 2 * st.phase_log[k].bids);
     EXPECT_EQ(sb.phase_log[k].tail_bids, 2 * st.phase_log[k].tail_bids);
   }
+  // Two calls sharing one EmdStats add up the same way, through the single-set solver too.
+  EmdStats sc;
+  const auto xc = x[0].contiguous(), yc = y[0].contiguous();
+  for (int call = 0; call < 2; ++call)
+    detail::auction_assign(xc.data_ptr<float>(), yc.data_ptr<float>(), n, EmdOptions{}, &sc);
+  ASSERT_EQ(sc.phase_log.size(), st.phase_log.size());
+  for (size_t k = 0; k < st.phase_log.size(); ++k) EXPECT_EQ(sc.phase_log[k].bids, 2 * st.phase_log[k].bids);
 }
 
 TEST(Emd, FloorCertificateKeepsTheGuaranteeAndSavesSearches) {
