@@ -58,7 +58,7 @@ int verb_train(const Args& args) {
   log::info("avatar written to {} ({} points, {} steps, {:.1f} s)", out, result.avatar.num_points(),
             result.steps_done, result.seconds);
   if (eval_test) {
-    const auto sub = data::open_xhumans(subject);
+    const auto sub = data::open_xhumans(subject, {options.mesh_format, /*check_atlas=*/false});
     train::SplitEvalOptions eo;
     eo.max_frames = eval_frames;
     const auto m = train::evaluate_split(result.avatar, model, sub.test, eo);

@@ -1,6 +1,7 @@
 #include "spa/avatar/semantic_samples.h"
 
 #include <algorithm>
+#include <cmath>
 #include <random>
 
 #include "spa/avatar/shape_str.h"
@@ -36,6 +37,8 @@ SemanticSamples semantic_samples(const body::SmplxModel& model, const torch::Ten
   const auto faces = model.faces().to(torch::kCPU, torch::kInt64).contiguous();
   const auto vt = model.v_template().to(torch::kCPU, torch::kFloat64).contiguous();
   const int64_t F = faces.size(0);
+  SPA_CHECK(o.face_weights.empty() || static_cast<int64_t>(o.face_weights.size()) == F,
+            "semantic_samples: {} face weights for the {} faces of '{}'", o.face_weights.size(), F, model.source());
   std::vector<char> excluded(F, 0);
   if (o.exclude_eyeballs)
     for (int f : model.eyeball_face_ids()) excluded.at(f) = 1;
@@ -52,7 +55,9 @@ SemanticSamples semantic_samples(const body::SmplxModel& model, const torch::Ten
       const double* c = v + 3 * fp[3 * i + 2];
       const double e1[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]}, e2[3] = {c[0] - a[0], c[1] - a[1], c[2] - a[2]};
       const double x = e1[1] * e2[2] - e1[2] * e2[1], y = e1[2] * e2[0] - e1[0] * e2[2], z = e1[0] * e2[1] - e1[1] * e2[0];
-      acc += 0.5 * std::sqrt(x * x + y * y + z * z);
+      const double w = o.face_weights.empty() ? 1.0 : o.face_weights[static_cast<size_t>(i)];
+      SPA_CHECK(std::isfinite(w) && w >= 0, "semantic_samples: face weight {} of face {} is not finite and >= 0", w, i);
+      acc += 0.5 * std::sqrt(x * x + y * y + z * z) * w;
     }
     cdf[i] = acc;
   }

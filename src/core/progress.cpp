@@ -30,6 +30,13 @@ double Progress::elapsed_s() const {
 
 void Progress::tick(int64_t n, const std::string& status) { set(done_ + n, status); }
 
+void Progress::start_at(int64_t done) { done_ = base_ = done; }
+
+double Progress::rate() const {
+  const double el = elapsed_s();
+  return el > 0 ? static_cast<double>(done_ - base_) / el : 0.0;
+}
+
 void Progress::set(int64_t done, const std::string& status) {
   done_ = done;
   if (!status.empty()) status_ = status;
@@ -50,7 +57,7 @@ void Progress::finish(const std::string& status) {
 void Progress::print(bool final_line) {
   if (log::quiet()) return;
   const double el = elapsed_s();
-  const double rate = el > 0 ? done_ / el : 0.0;
+  const double rate = this->rate();
   std::string line = fmt::format("[{}] {}", label_, done_);
   if (total_ > 0) line += fmt::format("/{} ({:.0f}%)", total_, 100.0 * done_ / total_);
   line += fmt::format(" {:.2f}/s elapsed {}", rate, format_duration(el));

@@ -2,6 +2,7 @@
 target_sources(spa_core PRIVATE
   ${CMAKE_CURRENT_SOURCE_DIR}/amass.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/atlas.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/atlas_convention.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/clothing.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/pose_sequence.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/refine_mesh.cpp

@@ -13,6 +13,24 @@ const char* region_name(int r) {
   return names[r];
 }
 
+std::vector<float> region_face_weights(const MatX3i& faces, const VecXi& vertex_region,
+                                       const std::array<float, kNumRegions>& weight) {
+  std::vector<float> out(static_cast<size_t>(faces.rows()));
+  for (Eigen::Index f = 0; f < faces.rows(); ++f) {
+    int r[3];
+    for (int k = 0; k < 3; ++k) {
+      const int v = faces(f, k);
+      SPA_CHECK(v >= 0 && v < vertex_region.size(), "region_face_weights: face {} has vertex {} outside [0, {})", f, v,
+                vertex_region.size());
+      r[k] = vertex_region[v];
+      SPA_CHECK(r[k] >= 0 && r[k] < kNumRegions, "region_face_weights: vertex {} has region {}", v, r[k]);
+    }
+    const int region = (r[1] == r[2] && r[1] != r[0]) ? r[1] : r[0];  // the first wins unless the others agree
+    out[static_cast<size_t>(f)] = weight[static_cast<size_t>(region)];
+  }
+  return out;
+}
+
 VecXi region_labels(const MatX3f& points, const MatX3f& posed, const std::vector<int>& vertex_region) {
   SPA_CHECK(posed.rows() > 0, "region_labels: no SMPL-X vertices given");
   SPA_CHECK(static_cast<int64_t>(vertex_region.size()) == posed.rows(),

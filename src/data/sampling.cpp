@@ -11,16 +11,29 @@
 namespace spa::data {
 namespace {
 
-// Validates the mesh and returns the cumulative face areas (double, for exact CDF arithmetic).
-std::vector<double> area_cdf(const Mesh& mesh, const char* who) {
+// Validates the mesh and returns the cumulative face areas (double, for exact CDF arithmetic),
+// each times face_weights[f] when given.
+std::vector<double> area_cdf(const Mesh& mesh, const char* who, const std::vector<float>* face_weights = nullptr) {
   SPA_CHECK(mesh.num_faces() > 0 && mesh.num_vertices() > 0,
             "{}: the mesh is empty ({} vertices, {} faces); sampling needs triangles", who, mesh.num_vertices(),
             mesh.num_faces());
   validate_mesh(mesh, who);
   const VecXf areas = face_areas(mesh.vertices, mesh.faces);
+  const bool weighted = face_weights && !face_weights->empty();
+  if (weighted)
+    SPA_CHECK(static_cast<Eigen::Index>(face_weights->size()) == areas.size(), "{}: {} face weights for {} faces", who,
+              face_weights->size(), areas.size());
   std::vector<double> cdf(static_cast<size_t>(areas.size()));
   double total = 0;
-  for (Eigen::Index f = 0; f < areas.size(); ++f) cdf[static_cast<size_t>(f)] = (total += areas[f]);
+  for (Eigen::Index f = 0; f < areas.size(); ++f) {
+    double a = areas[f];
+    if (weighted) {
+      const float w = (*face_weights)[static_cast<size_t>(f)];
+      SPA_CHECK(std::isfinite(w) && w >= 0, "{}: face weight {} of face {} is not finite and >= 0", who, w, f);
+      a *= w;
+    }
+    cdf[static_cast<size_t>(f)] = (total += a);
+  }
   SPA_CHECK(total > 0 && std::isfinite(total), "{}: the mesh has total area {} (all faces degenerate)", who, total);
   return cdf;
 }
@@ -98,9 +111,11 @@ void evaluate_samples(const Mesh& mesh, SurfaceSamples& s) {
   }
 }
 
-SurfaceSamples sample_surface(const Mesh& mesh, int64_t n, uint64_t seed) {
+SurfaceSamples sample_surface(const Mesh& mesh, int64_t n, uint64_t seed) { return sample_surface(mesh, n, seed, {}); }
+
+SurfaceSamples sample_surface(const Mesh& mesh, int64_t n, uint64_t seed, const std::vector<float>& face_weights) {
   SPA_CHECK(n >= 0, "sample_surface: n = {} must be non-negative", n);
-  const std::vector<double> cdf = area_cdf(mesh, "sample_surface");
+  const std::vector<double> cdf = area_cdf(mesh, "sample_surface", &face_weights);
   Rng rng(seed, 1);
   SurfaceSamples s;
   draw(cdf, n, rng, s);

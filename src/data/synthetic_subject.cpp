@@ -15,6 +15,7 @@
 #include "spa/data/pose_sequence.h"
 #include "spa/data/regions.h"
 #include "spa/data/rng.h"
+#include "spa/data/xhumans.h"
 #include "spa/io/image_io.h"
 #include "spa/io/npy.h"
 #include "spa/io/obj.h"
@@ -152,7 +153,9 @@ void make_subject(const body::SmplxModel& model, const fs::path& model_path, con
     io::write_png(out / "gt" / "canonical_atlas.png", texture);
     write_text_atomic(out / "gt" / "README.txt", kReadme);
   }
-  const io::PyValue atlas_value(io::make_npy<uint8_t>({texture.height, texture.width, 3}, texture.pixels.data()));
+  // X-Humans pickles the atlas flipped top-bottom (row 0 = v 0); the JPEG keeps the OBJ convention.
+  const Image atlas_raw = xhumans_atlas_to_image(texture);
+  const io::PyValue atlas_value(io::make_npy<uint8_t>({atlas_raw.height, atlas_raw.width, 3}, atlas_raw.pixels.data()));
   const torch::Tensor body_faces_t = model.faces().to(torch::kCPU, torch::kInt).contiguous();
   MatX3i body_faces(body_faces_t.size(0), 3);
   std::memcpy(body_faces.data(), body_faces_t.data_ptr<int32_t>(), sizeof(int32_t) * static_cast<size_t>(body_faces_t.numel()));

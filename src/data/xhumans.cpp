@@ -6,6 +6,7 @@
 #include <cmath>
 
 #include "spa/body/params_io.h"
+#include "spa/data/atlas_convention.h"
 #include "spa/core/error.h"
 #include "spa/core/log.h"
 #include "spa/data/regions.h"
@@ -113,6 +114,15 @@ std::vector<T> get_rows(const io::PyValue& d, const std::string& key, int cols, 
 
 }  // namespace
 
+Image xhumans_atlas_to_image(const Image& raw) {
+  Image out = raw;
+  const size_t row = static_cast<size_t>(raw.width) * static_cast<size_t>(raw.channels);
+  for (int y = 0; y < raw.height; ++y)
+    std::memcpy(out.pixels.data() + static_cast<size_t>(raw.height - 1 - y) * row,
+                raw.pixels.data() + static_cast<size_t>(y) * row, row);
+  return out;
+}
+
 std::string xhumans_frame_id(const fs::path& file) {
   std::string name = file.filename().string();
   if (name.rfind("mesh-f", 0) != 0) return "";
@@ -142,7 +152,32 @@ XHumansSubject open_xhumans(const fs::path& root, const XHumansOptions& opt) {
             "X-Humans subject {}: neither train/ nor test/ exists", root.string());
   s.train = index_split(root / "train", opt, s.mesh_format);
   s.test = index_split(root / "test", opt, s.mesh_format);
+  if (opt.check_atlas) check_atlas_convention(s);
   return s;
+}
+
+std::optional<AtlasConventionReport> check_atlas_convention(const XHumansSubject& s) {
+  for (const auto* split : {&s.train, &s.test})
+    for (const FrameRef& r : *split) {
+      if (r.texture.empty()) continue;
+      const fs::path ply = r.mesh.parent_path().parent_path() / "meshes_ply" / ("mesh-f" + r.frame_id + ".ply");
+      if (!fs::is_regular_file(ply)) continue;
+      try {
+        const Mesh textured = read_xhumans_pkl_mesh(r.mesh, r.texture), colored = io::read_ply(ply);
+        if (!colored.has_colors()) return std::nullopt;
+        AtlasConventionReport rep = compare_atlas_with_vertex_colors(textured, colored);
+        if (rep.disagrees())
+          log::warn("{}: its colours disagree with the vertex colours of {} (mean error {:.3f} read by the X-Humans "
+                    "convention, row v (H-1) of the pickled array); the atlas matches when read {} (error {:.3f}). "
+                    "Fix the atlas files, or train from meshes_ply (config {{\"mesh_format\": \"ply\"}})",
+                    r.texture.string(), ply.string(), rep.as_read().mean_error, rep.best().name, rep.best().mean_error);
+        return rep;
+      } catch (const Error& e) {
+        log::debug("atlas convention check skipped for {}: {}", r.mesh.string(), e.what());
+        return std::nullopt;
+      }
+    }
+  return std::nullopt;
 }
 
 Mesh read_xhumans_pkl_mesh(const fs::path& mesh_pkl, const fs::path& atlas_pkl) {
@@ -164,7 +199,8 @@ Mesh read_xhumans_pkl_mesh(const fs::path& mesh_pkl, const fs::path& atlas_pkl) 
   }
   if (nt) {
     SPA_CHECK(nt == nv, "{}: key 'uvs' has {} rows, expected {} (one per vertex)", mesh_pkl.string(), nt, nv);
-    m.uvs = Eigen::Map<const MatX2f>(uv.data(), nt, 2);
+    // X-Avatar's preprocessing clips uvs to [0, 1] before the lookup; so do we.
+    m.uvs = Eigen::Map<const MatX2f>(uv.data(), nt, 2).cwiseMax(0.0f).cwiseMin(1.0f);
   }
   if (!atlas_pkl.empty()) {
     const io::PyValue a = io::read_pickle(atlas_pkl);
@@ -174,14 +210,18 @@ Mesh read_xhumans_pkl_mesh(const fs::path& mesh_pkl, const fs::path& atlas_pkl) 
     SPA_CHECK(img.shape.size() == 3 && (img.shape[2] == 3 || img.shape[2] == 4) && img.shape[0] > 0 && img.shape[1] > 0,
               "{}: atlas has shape {}, expected (H, W, 3) or (H, W, 4)", atlas_pkl.string(), img.shape_str());
     SPA_CHECK(img.kind() == 'u' || img.kind() == 'f', "{}: atlas dtype {} is not uint8 or float", atlas_pkl.string(), img.descr);
-    m.texture = Image(static_cast<int>(img.shape[1]), static_cast<int>(img.shape[0]), static_cast<int>(img.shape[2]));
+    Image raw(static_cast<int>(img.shape[1]), static_cast<int>(img.shape[0]), static_cast<int>(img.shape[2]));
     if (img.kind() == 'u') {
-      m.texture.pixels = img.to_vector<uint8_t>();
+      raw.pixels = img.to_vector<uint8_t>();
     } else {  // float images in 0..1
       const std::vector<float> px = img.to_vector<float>();
       for (size_t i = 0; i < px.size(); ++i)
-        m.texture.pixels[i] = static_cast<uint8_t>(std::clamp(std::lround(px[i] * 255.0f), 0L, 255L));
+        raw.pixels[i] = static_cast<uint8_t>(std::clamp(std::lround(px[i] * 255.0f), 0L, 255L));
     }
+    // X-Humans convention (docs/DATA_CONVENTIONS.md): row 0 of the pickled array is v = 0, the
+    // opposite of an image file; flip once so that m.texture follows the OBJ convention like
+    // every other texture spa holds.
+    m.texture = xhumans_atlas_to_image(raw);
   }
   validate_mesh(m, mesh_pkl.string());
   return m;

@@ -16,7 +16,7 @@ namespace spa::train {
   X(semantic_chamfer) X(semantic_emd) X(semantic_emd_solver) X(semantic_start) X(semantic_seed) X(attribute_samples)      \
   X(color_autoencoder) X(ae_steps) X(ae_batch) X(ae_lr) X(ae_latent_l2) X(appearance_steps)        \
   X(appearance_epochs) X(appearance_points) X(knn) X(lr_features) X(w_color) X(checkpoint_every)   \
-  X(stop_after) X(max_train_frames)
+  X(stop_after) X(max_train_frames) X(mesh_format) X(hand_density)
 
 #define SPA_LOSS_FIELDS(X)                                                                        \
   X(chamfer) X(emd) X(normal) X(lbs_reg) X(offset_reg) X(mode) X(w_chamfer) X(w_emd) X(w_normal)  \

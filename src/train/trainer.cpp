@@ -58,6 +58,7 @@ struct FrameData {
   torch::Tensor cond;    // [C]
   torch::Tensor bones;   // [J,4,4] A_target A_template^-1
   MatX3f smplx;          // [V,3] posed body model (transl removed) for region labels
+  std::vector<float> face_weights;  // [F] region sampling weights of the scan (empty: by area)
 };
 
 torch::Tensor to_t(const MatX3f& m) { return to_tensor(m); }
@@ -128,6 +129,8 @@ class Trainer {
   torch::Tensor smplx_weights_;   // [V,J]
   std::vector<int> vertex_regions_;
   std::array<float, 5> region_w_{}, region_n_{};
+  std::array<float, data::kNumRegions> region_density_{};  // sampling weight per region (hand_density)
+  const std::vector<float>& template_face_weights() const { return frames_[o_.template_frame].face_weights; }
 
   // networks and learned state
   nn::DeltaNetOptions delta_opts_;
@@ -168,7 +171,9 @@ int64_t Trainer::stage_steps(int stage) const {
 }
 
 void Trainer::prepare() {
-  const auto subject = data::open_xhumans(req_.subject);
+  data::XHumansOptions xo;
+  xo.mesh_format = o_.mesh_format;
+  const auto subject = data::open_xhumans(req_.subject, xo);
   SPA_CHECK(!subject.train.empty(), "subject '{}' has no training frames (expected train/<take>/ folders with "
             "meshes and SMPLX fits)", req_.subject.string());
   SPA_CHECK(static_cast<int64_t>(subject.mean_betas.size()) >= model_.num_betas(),
@@ -220,6 +225,12 @@ void Trainer::prepare() {
   }
   smplx_weights_ = model_.lbs_weights().to(torch::kFloat32);
   vertex_regions_ = data::smplx_vertex_regions(model_);
+  // Part-aware point budgets: hands sampled hand_density times denser, on the scans and on the
+  // body model alike, so both sides of the Chamfer / EMD terms keep the same density.
+  SPA_CHECK(std::isfinite(o_.hand_density) && o_.hand_density > 0, "hand_density = {} must be positive",
+            o_.hand_density);
+  region_density_.fill(1.0f);
+  region_density_[data::LeftHand] = region_density_[data::RightHand] = static_cast<float>(o_.hand_density);
 
   for (size_t i = 0; i < loaded.size(); ++i) {
     auto& f = loaded[i];
@@ -235,6 +246,9 @@ void Trainer::prepare() {
     body::SmplxParams p = f.params;
     p.transl = torch::zeros({1, 3});
     d.smplx = to_matx3f(model_.forward(p).vertices[0]);
+    if (o_.hand_density != 1.0)
+      d.face_weights = data::region_face_weights(d.scan.faces, data::region_labels(d.scan.vertices, d.smplx, vertex_regions_),
+                                                 region_density_);
     frames_.push_back(std::move(d));
   }
   template_scan_ = frames_[o_.template_frame].scan;
@@ -274,7 +288,7 @@ ScanBatch Trainer::sample_scans(const std::vector<int>& frames, int64_t m, uint6
   std::vector<torch::Tensor> P, N, C, R;
   for (size_t i = 0; i < frames.size(); ++i) {
     const auto& f = frames_[frames[i]];
-    auto s = data::sample_surface(f.scan, m, mix(seed, i));
+    auto s = data::sample_surface(f.scan, m, mix(seed, i), f.face_weights);
     P.push_back(to_t(s.points));
     N.push_back(to_t(s.normals));
     C.push_back(s.colors.rows() == m ? to_t(s.colors) : torch::full({m, 3}, 0.5f));
@@ -334,7 +348,7 @@ LossRow Trainer::step_geometry(torch::optim::Optimizer& opt, int64_t step) {
   const auto fr = batch_frames(o_.seed, kGeometry, step, o_.batch, static_cast<int>(frames_.size()));
   const int64_t B = static_cast<int64_t>(fr.size()), N = o_.points;
   // Template samples (template space) and target scan samples (pose space), N each (ref).
-  const auto ts = data::sample_surface(template_scan_, N, seed_of(o_.seed, kGeometry, step, 1000));
+  const auto ts = data::sample_surface(template_scan_, N, seed_of(o_.seed, kGeometry, step, 1000), template_face_weights());
   const auto x = to_t(ts.points), n = to_t(ts.normals);  // [N,3]
   const auto scans = sample_scans(fr, N, seed_of(o_.seed, kGeometry, step), true);
   std::vector<torch::Tensor> conds, bones;
@@ -410,7 +424,7 @@ LossRow Trainer::step_geometry(torch::optim::Optimizer& opt, int64_t step) {
 
 LossRow Trainer::step_semantic(torch::optim::Optimizer& opt, int64_t step) {
   const int64_t N = sem_points_.size(0);
-  const auto ts = data::sample_surface(template_scan_, N, seed_of(o_.seed, kSemantic, step));
+  const auto ts = data::sample_surface(template_scan_, N, seed_of(o_.seed, kSemantic, step), template_face_weights());
   const auto y = to_t(ts.points).unsqueeze(0);
   opt.zero_grad();
   const auto p = sem_points_.unsqueeze(0);
@@ -475,6 +489,12 @@ void Trainer::begin_stage(int stage) {
     avatar::SemanticSampleOptions so;
     so.n = o_.semantic_points;
     so.seed = o_.semantic_seed;
+    if (o_.hand_density != 1.0) {
+      const torch::Tensor bf = model_.faces().to(torch::kCPU, torch::kInt).contiguous();
+      const MatX3i faces = Eigen::Map<const MatX3i>(bf.data_ptr<int32_t>(), bf.size(0), 3);
+      const VecXi vr = Eigen::Map<const VecXi>(vertex_regions_.data(), static_cast<Eigen::Index>(vertex_regions_.size()));
+      so.face_weights = data::region_face_weights(faces, vr, region_density_);
+    }
     semantic_ = avatar::semantic_samples(model_, smplx_template_, so);
     sem_points_ = semantic_.positions.clone().set_requires_grad(true);
   }
@@ -656,7 +676,7 @@ TrainResult Trainer::run() {
     auto opt = make_optimizer(stage);
     if (resumed && stage == start_stage && resumed->has_optimizer) load_optimizer(ckpt, *opt);
     Progress prog(stage_name(stage), total);
-    prog.set(step);
+    prog.start_at(step);
     auto save = [&](int st, int64_t sp, torch::optim::Optimizer* op) {
       const double before = seconds_before_;
       seconds_before_ = elapsed();

@@ -1,6 +1,8 @@
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <fstream>
+#include <thread>
 
 #include "spa/core/error.h"
 #include "spa/core/fs.h"
@@ -82,6 +84,19 @@ TEST(Mesh, NormalsOfTetrahedronPointOutward) {
 TEST(Progress, FormatsDurations) {
   EXPECT_EQ(format_duration(65), "01:05");
   EXPECT_EQ(format_duration(3725), "1:02:05");
+}
+
+// A resumed job (spa train --resume) starts its progress at the steps done before: those must not
+// count toward this run's rate (issue 16: 68 steps/s shown for a run at 0.8 steps/s).
+TEST(Progress, ResumedStepsStayOutOfTheRate) {
+  Progress p("test", 2000, 1e9);
+  p.start_at(1000);
+  std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  p.tick(1);
+  // One step in at least 20 ms: at most 50 steps/s, whatever the clock; counting the 1,000
+  // earlier steps would give over 50,000.
+  EXPECT_GT(p.rate(), 0.0);
+  EXPECT_LE(p.rate(), 1.0 / 0.020);
 }
 
 // spa's own at::parallel_for loops (KNN, EMD, meshing, metrics) run on several threads only when

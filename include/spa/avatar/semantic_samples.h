@@ -17,6 +17,9 @@ struct SemanticSampleOptions {
   int64_t n = 51200;
   uint64_t seed = 0;
   bool exclude_eyeballs = true;  // eyeballs sit inside the head; scans never show them
+  // [F] area multipliers (part-aware point budgets, e.g. denser hands); empty = uniform by area,
+  // the paper's sampling. The pairs still depend only on the model, the seed and these weights.
+  std::vector<float> face_weights;
 };
 
 struct SemanticSamples {

@@ -14,6 +14,11 @@ class Progress {
   // Advances by n; `status` is appended to the line (for example the current loss terms).
   void tick(int64_t n = 1, const std::string& status = "");
   void set(int64_t done, const std::string& status = "");
+  // Counts `done` as finished before this run (a resumed job): shown in the count, left out of
+  // the rate and the ETA, which come from this run's own steps.
+  void start_at(int64_t done);
+  // This run's steps per second (0 before the first step).
+  double rate() const;
   // Prints the final line with the total time; called by the destructor if not called before.
   void finish(const std::string& status = "");
   double elapsed_s() const;
@@ -21,7 +26,7 @@ class Progress {
  private:
   void print(bool final_line);
   std::string label_, status_;
-  int64_t total_, done_ = 0;
+  int64_t total_, done_ = 0, base_ = 0;
   double min_interval_s_;
   std::chrono::steady_clock::time_point start_, last_print_;
   bool finished_ = false, tty_ = false;

@@ -2,6 +2,7 @@
 // body, face, hands, eyes + mouth). A scan point takes the region of its nearest posed SMPL-X
 // vertex. Shapes: N points, V SMPL-X vertices.
 #pragma once
+#include <array>
 #include <string>
 #include <vector>
 
@@ -20,6 +21,12 @@ const char* region_name(int region);
 // Region of each of the N points: that of the nearest of the V posed SMPL-X vertices.
 // points [N,3], posed_smplx_vertices [V,3], vertex_region [V] -> [N].
 VecXi region_labels(const MatX3f& points, const MatX3f& posed_smplx_vertices, const std::vector<int>& vertex_region);
+
+// Per-face area multipliers for region-weighted sampling (part-aware point budgets): face f gets
+// weight[region] of its region, the majority of its three vertices' regions (ties: the first
+// vertex's). faces [F,3] indices into vertex_region -> [F].
+std::vector<float> region_face_weights(const MatX3i& faces, const VecXi& vertex_region,
+                                       const std::array<float, kNumRegions>& weight);
 
 // Region of every model vertex [V]: left / right hand from the part table (body/parts.h parts 4
 // and 5), face from face_vertex_ids(), eyes + mouth = eyeball vertices (dominant weight on the

@@ -3,6 +3,7 @@
 // Shapes: N samples, V vertices, F faces.
 #pragma once
 #include <cstdint>
+#include <vector>
 
 #include "spa/core/mesh.h"
 #include "spa/core/types.h"
@@ -24,6 +25,10 @@ struct SurfaceSamples {
 // distributions, so results do not depend on the standard library). Throws on an empty mesh,
 // non-finite vertices, zero total area or n < 0.
 SurfaceSamples sample_surface(const Mesh& mesh, int64_t n, uint64_t seed);
+// The same with each face's probability proportional to area x face_weights[f] (F entries, each
+// finite and >= 0): denser samples where a region needs them (data::region_face_weights). An
+// empty vector is plain area weighting; results then equal the overload above.
+SurfaceSamples sample_surface(const Mesh& mesh, int64_t n, uint64_t seed, const std::vector<float>& face_weights);
 
 struct EvenSamplingOptions {
   int oversample = 5;  // candidates per output point before elimination

@@ -80,6 +80,12 @@ struct TrainOptions {
   int64_t checkpoint_every = 100;   // steps (any stage); 0 = only at stage ends
   int64_t stop_after = -1;          // stop (as if killed) after this many steps in total (tests)
   int max_train_frames = 0;         // 0 = all
+  // Part-aware point budget: the hands get this many times their area's share of the avatar's
+  // points and of every scan sample (1 = the paper's uniform sampling; X-Avatar samples hands
+  // densely too). Hands are ~3 % of the body's area, so at 8,192 points each hand has ~120.
+  double hand_density = 1.0;
+  // Which scan folder of the subject to train from (data::XHumansOptions): auto | pkl | ply | obj.
+  std::string mesh_format = "auto";
 
   Json to_json() const;
   // Fields absent from j keep their current values; unknown keys are an error naming them.
