@@ -7,7 +7,6 @@
 
 #include <cmath>
 #include <fstream>
-#include <iostream>
 #include <numeric>
 
 #include "data_fixtures.h"
@@ -140,7 +139,7 @@ TEST(XHumansAtlas, SyntheticSubjectsPlyColoursFollowTheRuleOnItsPickle) {
   const std::vector<float> verts = d.get("vertices")->as_array().to_vector<float>(), uvs = d.get("uvs")->as_array().to_vector<float>();
   const int64_t V = static_cast<int64_t>(verts.size() / 3);
   detail::PointTree tree(ply.vertices);
-  auto texel = [&](int64_t row, int64_t col) {
+  auto texel = [&](int64_t row, int64_t col) -> Eigen::Vector3f {
     const uint8_t* p = &raw[static_cast<size_t>((row * W + col) * 3)];
     return Eigen::Vector3f(p[0], p[1], p[2]) / 255.0f;
   };
@@ -154,7 +153,6 @@ TEST(XHumansAtlas, SyntheticSubjectsPlyColoursFollowTheRuleOnItsPickle) {
     const Eigen::Vector3f want = ply.colors.row(j).cast<float>().transpose() / 255.0f;
     err_rule.push_back((texel(row, col) - want).cwiseAbs().mean());
     err_flipped.push_back((texel(row_obj, col) - want).cwiseAbs().mean());
-    if (v < 50) std::cerr << "DBG u " << u << " v " << vv << " row " << row << " col " << col << " texel " << texel(row, col).transpose() << " obj " << texel(row_obj, col).transpose() << " want " << want.transpose() << " d2 " << d2 << "\n";
   }
   auto mean = [](const std::vector<float>& e) { return std::accumulate(e.begin(), e.end(), 0.0) / e.size(); };
   auto within = [](std::vector<float> e, float t) {
