@@ -56,12 +56,14 @@ TEST(ForeignModel, PosesLikeTheModelItWasMadeFromAndTrainsAndEvaluates) {
   body::SmplxParams pa = pb;
   pa.betas = torch::cat({pb.betas, torch::zeros({2, a.num_betas() - 10})}, 1);
   pa.expression = torch::cat({pb.expression, torch::zeros({2, a.num_expression() - 10})}, 1);
-  torch::NoGradGuard ng;
-  const torch::Tensor va = a.forward(pa).vertices, vb = b.forward(pb).vertices;
-  const std::vector<int64_t> idx = io::read_npy(map).to_vector<int64_t>();
-  ASSERT_EQ(static_cast<int64_t>(idx.size()), a.num_vertices());
-  const torch::Tensor picked = vb.index_select(1, torch::tensor(idx, torch::kInt64));
-  EXPECT_LT((picked - va).abs().max().item<double>(), 2e-5);
+  {
+    torch::NoGradGuard ng;  // scoped: training below needs autograd on this thread
+    const torch::Tensor va = a.forward(pa).vertices, vb = b.forward(pb).vertices;
+    const std::vector<int64_t> idx = io::read_npy(map).to_vector<int64_t>();
+    ASSERT_EQ(static_cast<int64_t>(idx.size()), a.num_vertices());
+    const torch::Tensor picked = vb.index_select(1, torch::tensor(idx, torch::kInt64));
+    EXPECT_LT((picked - va).abs().max().item<double>(), 2e-5);
+  }
 
   // The whole pipeline on the foreign model.
   const std::string subj = (dir / "subj").string(), av = (dir / "av").string(), ev = (dir / "eval").string();
