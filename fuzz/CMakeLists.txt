@@ -30,6 +30,7 @@ add_library(spa_io_fuzz STATIC
   ${SPA_ROOT}/src/core/fs.cpp
   ${SPA_ROOT}/src/core/log.cpp
   ${SPA_ROOT}/src/core/mesh.cpp
+  ${SPA_ROOT}/src/io/read_budget.cpp
   ${SPA_ROOT}/src/io/npy.cpp
   ${SPA_ROOT}/src/io/npz.cpp
   ${SPA_ROOT}/src/io/pickle.cpp
@@ -42,7 +43,7 @@ target_compile_options(spa_io_fuzz PUBLIC ${SPA_FUZZ_FLAGS})
 target_link_libraries(spa_io_fuzz PUBLIC Eigen3::Eigen ZLIB::ZLIB fmt::fmt spdlog::spdlog)
 target_link_options(spa_io_fuzz PUBLIC -fsanitize=address,undefined)
 
-foreach(t npy npz pickle ply obj)
+foreach(t npy npz pickle ply obj image)
   add_executable(fuzz_${t} ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_${t}.cpp)
   target_link_libraries(fuzz_${t} PRIVATE spa_io_fuzz)
   target_link_options(fuzz_${t} PRIVATE -fsanitize=fuzzer)

@@ -17,6 +17,7 @@
 
 #include "spa/core/error.h"
 #include "spa/core/fs.h"
+#include "spa/io/read_budget.h"
 
 namespace spa::io {
 namespace {
@@ -44,6 +45,10 @@ Image decode_image(const uint8_t* bytes, size_t size, const std::string& name) {
             stbi_failure_reason() ? stbi_failure_reason() : "unknown format");
   SPA_CHECK(static_cast<int64_t>(w) * h <= (int64_t(1) << 28), "{}: image {}x{} is too large", name, w, h);
   const int want = c == 2 ? 4 : c;
+  // stb holds the pixels (and for PNG the inflated rows) while we copy them: 3 copies at most.
+  ReadMeter(kImageBudget, name, static_cast<int64_t>(size))
+      .charge(static_cast<uint64_t>(w) * static_cast<uint64_t>(h) * static_cast<uint64_t>(want), 3,
+              fmt::format("decoding a {}x{} image with {} channels", w, h, want).c_str());
   unsigned char* px = stbi_load_from_memory(bytes, static_cast<int>(size), &w, &h, &c, want);
   SPA_CHECK(px != nullptr, "{}: cannot decode image: {}", name, stbi_failure_reason() ? stbi_failure_reason() : "?");
   Image im(w, h, want);

@@ -10,6 +10,7 @@
 #include "spa/core/error.h"
 #include "spa/core/fs.h"
 #include "spa/core/log.h"
+#include "spa/io/read_budget.h"
 #include "npy_header.h"
 
 namespace spa::io {
@@ -191,8 +192,9 @@ NpzMap parse_npz(const uint8_t* bytes, size_t size, const std::string& name, std
   NpzMap out;
   std::set<std::string> seen;
   // Members cannot legitimately inflate to more than DEFLATE's 1032:1 of the whole file (guards
-  // against overlapping members that re-inflate the same data).
-  uint64_t total_budget = static_cast<uint64_t>(size) * 1032 + 64;
+  // against overlapping members that re-inflate the same data); each is held twice at most
+  // (inflated, then decoded): kNpzBudget = 2 x 1032 per byte.
+  ReadMeter meter(kNpzBudget, name, static_cast<int64_t>(size));
   size_t p = static_cast<size_t>(cd_offset);
   const size_t cd_end = static_cast<size_t>(cd_offset + cd_size);
   for (uint64_t i = 0; i < n_entries; ++i) {
@@ -228,8 +230,7 @@ NpzMap parse_npz(const uint8_t* bytes, size_t size, const std::string& name, std
               "{}: truncated zip: member data needs {} bytes at offset {}, file has {} bytes", what, e.comp,
               data_start, size);
     const uint8_t* src = bytes + data_start;
-    SPA_CHECK(e.uncomp <= total_budget, "{}: members inflate to more than the archive can hold (corrupt zip)", what);
-    total_budget -= e.uncomp;
+    meter.charge(e.uncomp, 2, ("inflating and decoding member '" + e.name + "'").c_str());
     std::vector<uint8_t> raw;
     if (e.method == 0) {
       SPA_CHECK(e.comp == e.uncomp, "{}: STORED member with compressed size {} != uncompressed size {}", what,

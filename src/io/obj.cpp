@@ -1,5 +1,6 @@
 #include "spa/io/obj.h"
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdlib>
@@ -9,6 +10,7 @@
 #include "spa/core/fs.h"
 #include "spa/core/log.h"
 #include "spa/io/image_io.h"
+#include "spa/io/read_budget.h"
 
 namespace spa::io {
 namespace {
@@ -53,7 +55,8 @@ std::vector<Mtl> parse_mtl(const std::string& text) {
 
 class Parser {
  public:
-  Parser(const std::string& name, const fs::path& dir) : name_(name), dir_(dir) {}
+  Parser(const std::string& name, const fs::path& dir, size_t input_bytes)
+      : name_(name), dir_(dir), meter_(kObjBudget, name, static_cast<int64_t>(input_bytes)) {}
 
   Mesh run(const std::string& text) {
     size_t pos = 0;
@@ -100,8 +103,11 @@ class Parser {
     in >> kw;
     std::vector<std::string> t;
     for (std::string s; in >> s;) t.push_back(s);
+    meter_.charge(t.size(), sizeof(std::string), "a line's tokens");
+    // Records are charged with std::vector's growth slack (2x) and their copy in the Mesh.
     if (kw == "v") {
       if (t.size() != 3 && t.size() != 4 && t.size() != 6 && t.size() != 7) fail("'v' needs 3 coordinates (or 6 with colour)");
+      meter_.charge(4 * 12 + 3 * 3, "a vertex");  // v_, Mesh::vertices and normals, colours
       v_.push_back({float(number(t[0])), float(number(t[1])), float(number(t[2]))});
       if (t.size() >= 6) {
         const size_t o = t.size() == 7 ? 4 : 3;  // "x y z w r g b" is rare but exists
@@ -114,12 +120,15 @@ class Parser {
       }
     } else if (kw == "vt") {
       if (t.size() < 2) fail("'vt' needs 2 coordinates");
+      meter_.charge(3 * 8, "a texture coordinate");
       vt_.push_back({float(number(t[0])), float(number(t[1]))});
     } else if (kw == "vn") {
       if (t.size() != 3) fail("'vn' needs 3 coordinates");
+      meter_.charge(2 * 12, "a normal");
       vn_.push_back({float(number(t[0])), float(number(t[1])), float(number(t[2]))});
     } else if (kw == "f") {
       if (t.size() < 3) fail("face with {} vertices (expected at least 3)", t.size());
+      meter_.charge(t.size(), sizeof(std::array<int, 3>), "a face's corners");
       std::vector<std::array<int, 3>> corners;
       for (const std::string& c : t) {
         std::array<int, 3> idx = {-1, -1, -1};
@@ -138,6 +147,9 @@ class Parser {
         if ((c[1] >= 0) != has_vt) fail("face mixes corners with and without texture coordinates");
       if (!faces_.empty() && has_vt != any_vt_) fail("some faces have texture coordinates and others do not");
       any_vt_ = has_vt;
+      // Per triangle: faces_ (and its Mesh copy), face_uvs_ likewise, three corner normals.
+      const bool has_vn = std::any_of(corners.begin(), corners.end(), [](const auto& c) { return c[2] >= 0; });
+      meter_.charge(corners.size() - 2, 3 * 12 + (has_vt ? 3 * 12 : 0) + (has_vn ? 3 * 2 * 8 : 0), "a face's triangles");
       for (size_t k = 1; k + 1 < corners.size(); ++k) {
         const std::array<int, 3>* tri[3] = {&corners[0], &corners[k], &corners[k + 1]};
         faces_.push_back({(*tri[0])[0], (*tri[1])[0], (*tri[2])[0]});
@@ -217,12 +229,13 @@ class Parser {
   std::vector<Mtl> mtls_;
   std::string texture_file_;
   bool any_vt_ = false;
+  ReadMeter meter_;
 };
 
 }  // namespace
 
 Mesh parse_obj(const std::string& text, const std::string& name, const fs::path& dir) {
-  return Parser(name, dir).run(text);
+  return Parser(name, dir, text.size()).run(text);
 }
 
 Mesh read_obj(const fs::path& path) {

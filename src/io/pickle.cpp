@@ -3,11 +3,13 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <deque>
 #include <limits>
 #include <unordered_map>
 
 #include "spa/core/error.h"
 #include "spa/core/fs.h"
+#include "spa/io/read_budget.h"
 #include "npy_header.h"
 
 namespace spa::io {
@@ -263,15 +265,19 @@ std::string latin1_to_utf8(const std::string& in) {
 class Vm {
  public:
   Vm(const uint8_t* p, size_t n, const std::string& name, const PickleReadOptions& o)
-      : p_(p), n_(n), name_(name), opt_(o) {
-    byte_budget_ = static_cast<int64_t>(n) * 64 + (int64_t(16) << 20);
-    if (o.buffers)
-      for (const auto& b : *o.buffers) byte_budget_ += static_cast<int64_t>(b.size()) * 64;
-  }
+      : p_(p), n_(n), name_(name), opt_(o), meter_(kPickleBudget, name, input_bytes(n, o)) {}
 
   PyValue run() {
     const NodeId root = execute();
     return convert(root, 0);
+  }
+
+  // What the budget is proportional to: the pickle and its out-of-band buffers.
+  static int64_t input_bytes(size_t n, const PickleReadOptions& o) {
+    int64_t total = static_cast<int64_t>(n);
+    if (o.buffers)
+      for (const auto& b : *o.buffers) total += static_cast<int64_t>(b.size());
+    return total;
   }
 
  private:
@@ -314,6 +320,7 @@ class Vm {
   // ---- nodes and the stack ----------------------------------------------------------------
   NodeId make(NK k) {
     if (nodes_.size() >= std::numeric_limits<NodeId>::max() - 1) fail("too many objects");
+    charge(sizeof(Node), "an object");
     nodes_.emplace_back();
     nodes_.back().kind = k;
     return static_cast<NodeId>(nodes_.size() - 1);
@@ -324,16 +331,21 @@ class Vm {
     return id;
   }
   NodeId make_str(std::string s, NK k) {
+    charge(s.size(), "a string");
     const NodeId id = make(k);
     nodes_[id].s = std::move(s);
     return id;
   }
   NodeId make_seq(NK k, std::vector<NodeId> items) {
+    charge_slots(items.size(), "a container");
     const NodeId id = make(k);
     nodes_[id].items = std::move(items);
     return id;
   }
-  void push(NodeId id) { stack_.push_back(id); }
+  void push(NodeId id) {
+    charge_slots(1, "the stack");
+    stack_.push_back(id);
+  }
   NodeId pop() {
     if (stack_.size() <= (marks_.empty() ? 0 : marks_.back())) fail("stack underflow");
     const NodeId id = stack_.back();
@@ -348,6 +360,7 @@ class Vm {
     if (marks_.empty()) fail("no MARK on the stack");
     const size_t m = marks_.back();
     marks_.pop_back();
+    charge_slots(stack_.size() - m, "the items above a MARK");
     std::vector<NodeId> items(stack_.begin() + static_cast<std::ptrdiff_t>(m), stack_.end());
     stack_.resize(m);
     return items;
@@ -369,6 +382,7 @@ class Vm {
 
   void dict_set(NodeId d, NodeId k, NodeId v) {
     if (node(d).kind != NK::Dict) fail("SETITEM on a {} (expected a dict)", nk_name(node(d).kind));
+    charge_slots(2, "a dict item");
     node(d).items.push_back(k);
     node(d).items.push_back(v);
   }
@@ -396,11 +410,11 @@ class Vm {
     const std::string g = global_of(fn);
     if (node(args_id).kind != NK::Tuple && node(args_id).kind != NK::List)
       fail("arguments of {} must be a tuple, got a {}", g, nk_name(node(args_id).kind));
+    // Calls copy their arguments (and list(x), dict(x), bytes(x) copy x); each copy is charged,
+    // so a few bytes of REDUCEs cannot copy a big memoised string or list over and over.
+    charge_slots(node(args_id).items.size(), "call arguments");
     const std::vector<NodeId> args = node(args_id).items;
     const size_t na = args.size();
-    // Calls copy their arguments; charge them so a few bytes of REDUCEs cannot copy a big
-    // memoised string or list over and over.
-    for (NodeId a : args) charge(static_cast<int64_t>(node(a).s.size() + 8 * node(a).items.size()));
     if (g == "builtins.set" || g == "builtins.frozenset" || g == "builtins.list" || g == "builtins.tuple") {
       const NK k = g == "builtins.tuple" ? NK::Tuple : NK::List;
       if (na == 0 || newobj) return make_seq(k, {});
@@ -413,8 +427,10 @@ class Vm {
       if (na == 0 || newobj) return d;
       const NodeId src = args[0];
       if (node(src).kind == NK::Dict) {
+        charge_slots(node(src).items.size(), "a dict copy");
         node(d).items = node(src).items;
       } else if (node(src).kind == NK::List || node(src).kind == NK::Tuple) {
+        charge_slots(node(src).items.size(), "a dict's (key, value) pairs");
         const std::vector<NodeId> pairs = node(src).items;
         for (NodeId pr : pairs) {
           const Node& q = node(pr);
@@ -430,10 +446,13 @@ class Vm {
     }
     if (g == "builtins.bytes" || g == "builtins.bytearray") {
       if (na == 0) return make_str("", NK::Bytes);
-      if (na == 2 && node(args[0]).kind == NK::Str && node(args[1]).kind == NK::Str)
+      if (na == 2 && node(args[0]).kind == NK::Str && node(args[1]).kind == NK::Str) {
+        charge(node(args[0]).s.size(), "an encoded string");
         return make_str(encode(node(args[0]).s, node(args[1]).s), NK::Bytes);
+      }
       if (node(args[0]).kind == NK::Bytes) return make_str(node(args[0]).s, NK::Bytes);
       if (node(args[0]).kind == NK::List) {
+        charge(node(args[0]).items.size(), "bytes of a list");
         std::string out;
         for (NodeId e : node(args[0]).items) {
           if (node(e).kind != NK::Int || node(e).i < 0 || node(e).i > 255) fail("{}() of a non-byte list", g);
@@ -446,6 +465,7 @@ class Vm {
     if (g == "_codecs.encode") {
       if (na < 1 || na > 2 || node(args[0]).kind != NK::Str || (na == 2 && node(args[1]).kind != NK::Str))
         fail("_codecs.encode expects (str, encoding)");
+      charge(node(args[0]).s.size(), "an encoded string");
       return make_str(encode(node(args[0]).s, na == 2 ? node(args[1]).s : "utf-8"), NK::Bytes);
     }
     if (g == "copyreg._reconstructor") {
@@ -571,7 +591,11 @@ class Vm {
           if (v > 5) fail("pickle protocol {} is newer than 5", v);
           break;
         }
-        case 0x95: uint_le(8); break;  // FRAME (length only)
+        case 0x95: {  // FRAME: the length is checked (as Python does), frames are not buffered
+          const uint64_t len = uint_le(8);
+          if (len > n_ - pos_) fail("FRAME of {} bytes, but only {} bytes follow", len, n_ - pos_);
+          break;
+        }
         case '.': {                    // STOP
           if (stack_.empty()) fail("STOP with an empty stack");
           return stack_.back();
@@ -673,6 +697,7 @@ class Vm {
           const NodeId v = pop();
           const NodeId l = top();
           if (node(l).kind != NK::List) fail("APPEND to a {}", nk_name(node(l).kind));
+          charge_slots(1, "a list item");
           node(l).items.push_back(v);
           break;
         }
@@ -681,6 +706,7 @@ class Vm {
           const std::vector<NodeId> items = pop_mark();
           const NodeId l = top();
           if (node(l).kind != NK::List) fail("APPENDS to a {}", nk_name(node(l).kind));
+          charge_slots(items.size(), "list items");
           node(l).items.insert(node(l).items.end(), items.begin(), items.end());
           break;
         }
@@ -688,6 +714,7 @@ class Vm {
           const std::vector<NodeId> items = pop_mark();
           if (items.size() % 2) fail("DICT with an odd number of items");
           const NodeId d = make(NK::Dict);
+          charge_slots(items.size(), "a dict");
           node(d).items = items;
           push(d);
           break;
@@ -755,12 +782,16 @@ class Vm {
           Node& o = node(obj);
           if (o.kind == NK::Object) {
             if (o.state != kNone && node(o.state).kind == NK::Dict && node(st).kind == NK::Dict) {
+              // state.update(st): a copy of st's items (st may be the state itself: a doubling).
+              charge_slots(2 * node(st).items.size(), "BUILD state");
               const std::vector<NodeId> more = node(st).items;
               node(node(obj).state).items.insert(node(node(obj).state).items.end(), more.begin(), more.end());
             } else {
               o.state = st;
             }
           } else if (o.kind == NK::Dict && node(st).kind == NK::Dict) {
+            // dict.update(st): copied, so DUP + BUILD on one dict doubles it (issue #22's input)
+            charge_slots(2 * node(st).items.size(), "BUILD state");
             const std::vector<NodeId> more = node(st).items;
             node(obj).items.insert(node(obj).items.end(), more.begin(), more.end());
           } else if (o.kind == NK::List && node(st).kind == NK::None) {
@@ -786,7 +817,10 @@ class Vm {
     }
   }
 
-  void memo_put(uint64_t key) { memo_[key] = top(); }
+  void memo_put(uint64_t key) {
+    charge(kMemoEntryBytes, "a memo entry");
+    memo_[key] = top();
+  }
   void memo_get(uint64_t key) {
     const auto it = memo_.find(key);
     if (it == memo_.end()) fail("memo key {} is not defined", key);
@@ -794,11 +828,12 @@ class Vm {
   }
 
   // ---- conversion to PyValue --------------------------------------------------------------
-  void charge(int64_t bytes) {
-    byte_budget_ -= bytes + 64;
-    if (byte_budget_ < 0)
-      SPA_THROW("{}: pickle expands to far more data than it holds (shared references); refusing", name_);
-  }
+  // Every allocation and copy of the reader is charged against kPickleBudget (read_budget.h)
+  // before it is made; the charges only add up, so they bound the time as well.
+  static constexpr int64_t kSlotBytes = 2 * sizeof(NodeId);  // a NodeId in a growing vector
+  static constexpr int64_t kMemoEntryBytes = 64;             // an unordered_map node
+  void charge(uint64_t bytes, const char* what) { meter_.charge(static_cast<uint64_t>(1), bytes, what); }
+  void charge_slots(uint64_t n, const char* what) { meter_.charge(n, kSlotBytes, what); }
   [[noreturn]] void cfail(const std::string& what) const { SPA_THROW("{}: {}", name_, what); }
 
   const Node& cnode(NodeId id) const { return nodes_[id]; }
@@ -806,7 +841,9 @@ class Vm {
   PyValue convert(NodeId id, int depth) {
     if (depth > 200) cfail("nesting deeper than 200 levels (or a self-referencing structure)");
     const Node& x = cnode(id);
-    charge(static_cast<int64_t>(x.s.size()));
+    // The decoded tree holds values, so a reference shared in the pickle is copied (and
+    // charged) once per occurrence.
+    charge(sizeof(PyValue) + x.s.size(), "the decoded value");
     switch (x.kind) {
       case NK::None: return PyValue();
       case NK::Bool: return PyValue(x.i != 0);
@@ -831,6 +868,7 @@ class Vm {
           if (k.kind() == PyValue::Kind::Str || k.kind() == PyValue::Kind::Bytes) tag = "s" + k.as_str();
           else if (k.kind() == PyValue::Kind::Int || k.kind() == PyValue::Kind::Bool) tag = "i" + std::to_string(k.as_int());
           if (!tag.empty()) {
+            charge(tag.size() + kMemoEntryBytes, "the decoded dict's key index");
             const auto it = index.find(tag);
             if (it != index.end()) {
               d[it->second].second = std::move(v);
@@ -849,10 +887,11 @@ class Vm {
     cfail("internal: unknown node");
   }
 
-  std::vector<NodeId> tuple_items(NodeId id, const std::string& what) const {
+  std::vector<NodeId> tuple_items(NodeId id, const std::string& what) {
     if (id == kNone) cfail(what + " is missing");
     const Node& x = cnode(id);
     if (x.kind != NK::Tuple && x.kind != NK::List) cfail(what + " must be a tuple, got a " + nk_name(x.kind));
+    charge_slots(x.items.size(), "a tuple copy");
     return x.items;
   }
 
@@ -914,6 +953,7 @@ class Vm {
                         npy_shape_str(shape), need == std::numeric_limits<uint64_t>::max() ? std::string("too many")
                                                                                             : std::to_string(need),
                         x.s.size()));
+    charge(x.s.size(), "array data");
     NpyArray a;
     a.descr = descr;
     a.shape = std::move(shape);
@@ -927,12 +967,13 @@ class Vm {
     std::vector<std::pair<std::string, NodeId>> out;
     if (st == kNone) return out;
     std::vector<NodeId> parts;
-    if (cnode(st).kind == NK::Tuple) parts = cnode(st).items;
+    if (cnode(st).kind == NK::Tuple) parts = tuple_items(st, "object state");
     else parts = {st};
     for (NodeId p : parts) {
       if (cnode(p).kind == NK::None) continue;
       if (cnode(p).kind != NK::Dict) cfail(std::string("object state must be a dict, got a ") + nk_name(cnode(p).kind));
       const auto& it = cnode(p).items;
+      meter_.charge(static_cast<uint64_t>(it.size() / 2), sizeof(std::pair<std::string, NodeId>) * 2, "an object's state");
       for (size_t i = 0; i + 1 < it.size(); i += 2)
         if (cnode(it[i]).kind == NK::Str || cnode(it[i]).kind == NK::Bytes) out.emplace_back(cnode(it[i]).s, it[i + 1]);
     }
@@ -961,19 +1002,15 @@ class Vm {
       const std::string descr = dtype_descr(st[1]);
       const Node& f = cnode(st[2]);
       if (f.kind != NK::Bool && f.kind != NK::Int) cfail("numpy array state: is_fortran must be a bool");
-      const NpyArray a = make_array(descr, shape_of(st[0], "numpy array shape"), f.i != 0, st[3], "numpy array");
-      charge(static_cast<int64_t>(a.data.size()));
-      return PyValue(a);
+      return PyValue(make_array(descr, shape_of(st[0], "numpy array shape"), f.i != 0, st[3], "numpy array"));
     }
     if (g == "numpy.core.numeric._frombuffer") {
       const auto args = tuple_items(x.args, "_frombuffer arguments");
       if (args.size() != 4) cfail("numpy _frombuffer expects (buffer, dtype, shape, order)");
       const Node& order = cnode(args[3]);
       if (order.kind != NK::Str) cfail("numpy _frombuffer: order must be 'C' or 'F'");
-      const NpyArray a = make_array(dtype_descr(args[1]), shape_of(args[2], "_frombuffer shape"), order.s == "F",
-                                    args[0], "numpy array (protocol 5 buffer)");
-      charge(static_cast<int64_t>(a.data.size()));
-      return PyValue(a);
+      return PyValue(make_array(dtype_descr(args[1]), shape_of(args[2], "_frombuffer shape"), order.s == "F",
+                                args[0], "numpy array (protocol 5 buffer)"));
     }
     if (g == "numpy.core.multiarray.scalar") {
       const auto args = tuple_items(x.args, "numpy scalar arguments");
@@ -1004,7 +1041,9 @@ class Vm {
     if (v == kNone) cfail(g + ": state lacks '" + key + "' (keys: " + key_list(st) + ")");
     PyValue a = convert(v, depth + 1);
     if (a.kind() != PyValue::Kind::Array) cfail(g + ": '" + key + "' is a " + a.kind_name() + ", expected an array");
-    return a.as_array();
+    const NpyArray& arr = a.as_array();
+    charge(arr.data.size() + static_cast<uint64_t>(arr.numel()) * 8, "a sparse matrix's arrays");  // + to_vector
+    return arr;
   }
 
   NpyArray sparse_to_dense(const Node& x, const std::string& g, int depth) {
@@ -1016,7 +1055,7 @@ class Vm {
     if (shape.size() != 2) cfail(g + ": shape must have 2 dimensions");
     const int64_t rows = shape[0], cols = shape[1];
     if (rows > 0 && cols > (int64_t(1) << 40) / rows) cfail(g + ": dense size " + npy_shape_str(shape) + " too large");
-    charge(rows * cols * 8);
+    charge(static_cast<uint64_t>(rows * cols * 8), "a dense copy of a sparse matrix");
     const NpyArray data_a = state_array(st, "data", g, depth);
     const std::vector<double> data = data_a.to_vector<double>();
     std::vector<double> dense(static_cast<size_t>(rows * cols), 0.0);
@@ -1061,12 +1100,12 @@ class Vm {
   int op_ = 0;
   std::string name_;
   PickleReadOptions opt_;
-  std::vector<Node> nodes_;
+  std::deque<Node> nodes_;  // stable addresses, no reallocation peaks
   std::vector<NodeId> stack_;
   std::vector<size_t> marks_;
   std::unordered_map<uint64_t, NodeId> memo_;
   size_t next_buffer_ = 0;
-  int64_t byte_budget_ = 0;
+  ReadMeter meter_;
 };
 
 // ------------------------------------------------------------------------------------------

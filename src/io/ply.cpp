@@ -7,6 +7,7 @@
 
 #include "spa/core/error.h"
 #include "spa/core/fs.h"
+#include "spa/io/read_budget.h"
 
 namespace spa::io {
 namespace {
@@ -56,7 +57,8 @@ enum class Format { Ascii, BinLE, BinBE };
 
 class Reader {
  public:
-  Reader(const uint8_t* p, size_t n, const std::string& name) : p_(p), n_(n), name_(name) {}
+  Reader(const uint8_t* p, size_t n, const std::string& name)
+      : p_(p), n_(n), name_(name), meter_(kPlyBudget, name, static_cast<int64_t>(n)) {}
 
   Mesh run() {
     parse_header();
@@ -221,6 +223,13 @@ class Reader {
     if (ix < 0 || iy < 0 || iz < 0) fail("vertex element lacks x, y or z");
     const bool normals = inx >= 0 && iny >= 0 && inz >= 0, colors = ir >= 0 && ig >= 0 && ib >= 0,
                uvs = iu >= 0 && iv >= 0;
+    size_t extras = 0;
+    for (size_t k = 0; k < e.props.size(); ++k) extras += !e.props[k].is_list;
+    // Per vertex: position, normal, colour, label, uv, one float per other property, and the
+    // row of values being read.
+    meter_.charge(static_cast<uint64_t>(n), 12 + 12 * normals + 3 * colors + 4 * (il >= 0) + 8 * uvs + 4 * extras,
+                  "the vertex attributes");
+    meter_.charge(e.props.size(), sizeof(double), "a vertex row");
     mesh_.vertices.resize(n, 3);
     if (normals) mesh_.normals.resize(n, 3);
     if (colors) mesh_.colors.resize(n, 3);
@@ -275,7 +284,10 @@ class Reader {
       if (e.props[k].is_list && (e.props[k].name == "vertex_indices" || e.props[k].name == "vertex_index")) il = int(k);
     if (il < 0) fail("face element lacks a 'vertex_indices' list property");
     if (is_float(e.props[il].type)) fail("face vertex_indices must be integers");
+    // Per triangle: a slot of `tris` (growth slack included) and its row of mesh_.faces.
+    constexpr uint64_t kTriangleBytes = 2 * sizeof(Eigen::Vector3i) + 3 * sizeof(int);
     std::vector<Eigen::Vector3i> tris;
+    meter_.charge(static_cast<uint64_t>(e.count), sizeof(Eigen::Vector3i) + 3 * sizeof(int), "the face list");
     tris.reserve(static_cast<size_t>(e.count));
     std::vector<int64_t> poly;
     for (int64_t i = 0; i < e.count; ++i) {
@@ -290,6 +302,8 @@ class Reader {
           for (int64_t q = 0; q < c; ++q) read_value(p.type);
           continue;
         }
+        if (static_cast<size_t>(c) > poly.size()) meter_.charge(static_cast<uint64_t>(c) - poly.size(), 8, "a polygon");
+        if (c > 3) meter_.charge(static_cast<uint64_t>(c - 3), kTriangleBytes, "a polygon's triangles");
         poly.resize(static_cast<size_t>(c));
         for (int64_t q = 0; q < c; ++q) {
           const double v = read_value(p.type);
@@ -324,6 +338,7 @@ class Reader {
   std::vector<Element> elements_;
   Mesh mesh_;
   bool have_vertices_ = false;
+  ReadMeter meter_;
 };
 
 template <class V>

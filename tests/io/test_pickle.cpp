@@ -273,6 +273,46 @@ TEST(Pickle, SelfReferenceAndDeepNestingDoNotCrash) {
   EXPECT_THROW(parse_pickle(dag, "dag.pkl"), Error);
 }
 
+// Issue #22: the VM charges what it allocates and copies (spa/io/read_budget.h), so growth the
+// input does not pay for is an error naming the file and the budget, raised before allocating.
+TEST(Pickle, BudgetChargesCopiesAndRejectsGrowthEarly) {
+  // d = {None: None}; then 40 x (DUP, BUILD): d.update(d) copies d into itself, 2^40 items.
+  std::vector<uint8_t> dbl = {0x80, 2, '}', 'N', 'N', 's'};
+  for (int i = 0; i < 40; ++i) dbl.insert(dbl.end(), {'2', 'b'});
+  dbl.push_back('.');
+  const std::string err = error_of([&] { parse_pickle(dbl, "doubling.pkl"); });
+  EXPECT_NE(err.find("doubling.pkl: BUILD state would take the pickle reader past its memory budget"),
+            std::string::npos)
+      << err;
+  EXPECT_NE(err.find(fmt::format("budget {} bytes (256 x {} input bytes + 16777216 bytes allowance)",
+                                 256 * dbl.size() + (16 << 20), dbl.size())),
+            std::string::npos)
+      << err;
+  // A FRAME may not claim more bytes than follow it (Python's pickle refuses it too).
+  const std::vector<uint8_t> frame = {0x80, 4, 0x95, 0xe5, 0, 0, 0, 2, 0, 0x98, 0x98, 'N', '.'};
+  EXPECT_NE(error_of([&] { parse_pickle(frame, "frame.pkl"); }).find("FRAME of 10995538498815000805 bytes, but only 2 bytes follow"),
+            std::string::npos);
+  // Shared references: a 1000-item list memoised and referenced 50 times costs 50 slots in the
+  // VM; decoded, it is copied 50 times (charged each time) and still fits the budget.
+  std::vector<uint8_t> shared = {0x80, 2, ']', 'q', 0, '('};
+  for (int i = 0; i < 1000; ++i) shared.insert(shared.end(), {'K', static_cast<uint8_t>(i % 256)});
+  shared.insert(shared.end(), {'e', '0', '('});
+  for (int i = 0; i < 50; ++i) shared.insert(shared.end(), {'h', 0});
+  shared.insert(shared.end(), {'t', '.'});
+  const PyValue t = parse_pickle(shared, "shared.pkl");
+  ASSERT_EQ(t.list().size(), 50u);
+  EXPECT_EQ(t.list()[49].list().size(), 1000u);
+  // An ordinary pickle of many small objects (300,000 ints, ~600 kB) is well inside the budget.
+  std::vector<uint8_t> ints = {0x80, 2, ']'};
+  for (int b = 0; b < 300; ++b) {
+    ints.push_back('(');
+    for (int i = 0; i < 1000; ++i) ints.insert(ints.end(), {'K', static_cast<uint8_t>(i % 256)});
+    ints.push_back('e');
+  }
+  ints.push_back('.');
+  EXPECT_EQ(parse_pickle(ints, "ints.pkl").list().size(), 300000u);
+}
+
 TEST(Pickle, OurWriterIsReadByPython) {
   SPA_REQUIRE_NUMPY();
   TempDir dir("pklw");

@@ -1,4 +1,7 @@
 // PNG / JPEG (and whatever else stb_image decodes: BMP, TGA, ...) read; PNG and JPEG write.
+// Budget (read_budget.h, kImageBudget): 64 x file bytes + 256 MiB for 3 x the decoded pixels
+// (ours and stb's working copies), checked from the header before stb decodes; at most 2^28
+// pixels in any case.
 #pragma once
 #include <cstdint>
 #include <filesystem>

@@ -2,6 +2,8 @@
 // little- and big-endian, C and Fortran order) for the dtypes model and data files use:
 // f4 f8 i1 i2 i4 i8 u1 u2 u4 u8 b1. Object arrays ("|O", pickled payloads) are recognised but
 // not decoded (npz readers skip them). No LibTorch here; see npy_torch.h for tensors.
+// Budget (read_budget.h, kNpyBudget): 1 x input + 1 MiB: the element data must be exactly the
+// bytes after the header, checked before the copy; time linear in the input.
 #pragma once
 #include <cstdint>
 #include <filesystem>

@@ -2,6 +2,9 @@
 // walks the central directory (ZIP64 included: numpy writes ZIP64 extra fields and 0xFFFFFFFF
 // sizes in local headers), inflates STORED or DEFLATE members with zlib and checks each CRC-32.
 // Object arrays (pickled, descr "|O") are skipped and reported instead of failing the file.
+// Budget (read_budget.h, kNpzBudget): 2064 x input + 1 MiB, i.e. members may inflate by
+// DEFLATE's 1032:1 at most (of the whole archive, so overlapping members cannot re-inflate the
+// same data), each held twice (inflated, decoded); checked before inflating; time linear in it.
 #pragma once
 #include <map>
 #include <string>

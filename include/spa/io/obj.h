@@ -3,6 +3,9 @@
 //         (negative indices too; polygons fan-triangulated), mtllib + usemtl + map_Kd.
 //         vt indices go to Mesh::face_uvs; vn become per-vertex normals.
 //  write: "<stem>.obj" plus, when the mesh has a texture, "<stem>.mtl" and "<stem>.png".
+// Budget (read_budget.h, kObjBudget): 64 x input + 16 MiB for the records, triangles and each
+// line's tokens, charged before they are stored; time linear in the input. A texture is read
+// with the image budget of its own file.
 #pragma once
 #include <cstdint>
 #include <filesystem>

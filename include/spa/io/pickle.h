@@ -5,6 +5,10 @@
 // bytearray). Any other global is an error naming module.name. Protocols 0-5, including
 // protocol-5 buffers (PickleBuffer in-band as BYTEARRAY8, out-of-band via NEXT_BUFFER).
 // The writer produces protocol-2 pickles of the same subset that Python's pickle.load reads.
+// Budget (read_budget.h, kPickleBudget): 256 x (pickle + out-of-band buffer bytes) + 16 MiB of
+// allocations and copies, charged as they happen (VM nodes, strings, stack / memo / container
+// slots, BUILD and call copies, the decoded tree, in which each shared reference is a copy);
+// time linear in the same. A FRAME longer than the bytes after it is an error, as in Python.
 #pragma once
 #include <cstdint>
 #include <filesystem>
@@ -79,7 +83,8 @@ struct PickleReadOptions {
 };
 
 // Decodes one pickle; `name` (usually the path) is used in errors. Throws spa::Error for malformed
-// or truncated data, unsupported opcodes, and any global outside the allowed list.
+// or truncated data, unsupported opcodes, any global outside the allowed list, and a pickle that
+// would exceed kPickleBudget (before the allocation that would exceed it).
 PyValue parse_pickle(const std::vector<uint8_t>& bytes, const std::string& name,
                      const PickleReadOptions& options = {});
 PyValue parse_pickle(const uint8_t* bytes, size_t size, const std::string& name,

@@ -5,6 +5,9 @@
 //          any other scalar property -> vertex_properties (as float).
 //  face:   list property "vertex_indices" (or "vertex_index"); polygons are fan-triangulated.
 // Other elements are skipped.
+// Budget (read_budget.h, kPlyBudget): 48 x input + 16 MiB; element counts are checked against
+// the bytes present and the vertex attributes and triangles charged before they are allocated;
+// time linear in the input.
 #pragma once
 #include <cstdint>
 #include <filesystem>
