@@ -149,7 +149,8 @@ class Parser {
       any_vt_ = has_vt;
       // Per triangle: faces_ (and its Mesh copy), face_uvs_ likewise, three corner normals.
       const bool has_vn = std::any_of(corners.begin(), corners.end(), [](const auto& c) { return c[2] >= 0; });
-      meter_.charge(corners.size() - 2, 3 * 12 + (has_vt ? 3 * 12 : 0) + (has_vn ? 3 * 2 * 8 : 0), "a face's triangles");
+      meter_.charge(corners.size() - 2, 3 * 12 + (has_vt ? 3 * 12 : 0) + (has_vn ? 3 * 2 * 8 : 0),
+                    "a face's triangles");
       for (size_t k = 1; k + 1 < corners.size(); ++k) {
         const std::array<int, 3>* tri[3] = {&corners[0], &corners[k], &corners[k + 1]};
         faces_.push_back({(*tri[0])[0], (*tri[1])[0], (*tri[2])[0]});

@@ -973,7 +973,8 @@ class Vm {
       if (cnode(p).kind == NK::None) continue;
       if (cnode(p).kind != NK::Dict) cfail(std::string("object state must be a dict, got a ") + nk_name(cnode(p).kind));
       const auto& it = cnode(p).items;
-      meter_.charge(static_cast<uint64_t>(it.size() / 2), sizeof(std::pair<std::string, NodeId>) * 2, "an object's state");
+      meter_.charge(static_cast<uint64_t>(it.size() / 2), sizeof(std::pair<std::string, NodeId>) * 2,
+                    "an object's state");
       for (size_t i = 0; i + 1 < it.size(); i += 2)
         if (cnode(it[i]).kind == NK::Str || cnode(it[i]).kind == NK::Bytes) out.emplace_back(cnode(it[i]).s, it[i + 1]);
     }
