@@ -1,5 +1,6 @@
 #include "spa/io/npy.h"
 
+#include <algorithm>
 #include <cstring>
 #include <limits>
 
@@ -158,6 +159,7 @@ T cast_elem(S v) {
 template <class F>
 void for_each_c_order(const NpyArray& a, F&& f) {
   const int64_t n = a.numel();
+  if (n == 0) return;
   const size_t isz = a.item_size();
   if (!a.fortran_order || a.shape.size() < 2) {
     for (int64_t i = 0; i < n; ++i) f(i, static_cast<size_t>(i) * isz);
@@ -252,9 +254,27 @@ void check_npy_dtype(const std::string& descr, const std::string& name) {
 }
 
 int64_t NpyArray::numel() const {
+  for (int64_t d : shape)
+    if (d == 0) return 0;
   int64_t n = 1;
-  for (int64_t d : shape) n *= d;
+  for (int64_t d : shape) {
+    SPA_CHECK(d > 0 && n <= std::numeric_limits<int64_t>::max() / d, "array shape {} has a negative dimension or "
+              "more than 2^63 elements", shape_str());
+    n *= d;
+  }
   return n;
+}
+
+void check_npy_shape(const std::vector<int64_t>& shape, size_t item_size, const std::string& name) {
+  int64_t n = static_cast<int64_t>(std::max<size_t>(item_size, 1));
+  for (int64_t d : shape) {
+    SPA_CHECK(d >= 0, "{}: negative dimension in shape {}", name, npy_shape_str(shape));
+    if (d == 0) continue;
+    SPA_CHECK(n <= std::numeric_limits<int64_t>::max() / d,
+              "{}: array is too big: shape {} with {}-byte elements overflows 2^63 bytes (numpy rejects it too)",
+              name, npy_shape_str(shape), item_size);
+    n *= d;
+  }
 }
 size_t NpyArray::item_size() const { return dtype_info(descr).size; }
 
@@ -443,6 +463,7 @@ NpyArray parse_npy(const uint8_t* bytes, size_t size, const std::string& name) {
   }
   SPA_CHECK(d.valid, "{}: unsupported dtype '{}' (expected one of f4 f8 i1 i2 i4 i8 u1 u2 u4 u8 b1, Un, Sn)",
             name, h.descr);
+  check_npy_shape(h.shape, d.size, name);
   // Overflow-safe element count: every partial product must fit in the bytes present.
   uint64_t need = d.size;
   for (int64_t dim : h.shape)

@@ -25,5 +25,9 @@ struct DtypeInfo {
 DtypeInfo dtype_info(const std::string& descr);
 NpyHeader parse_npy_header(const uint8_t* bytes, size_t size, const std::string& name);
 std::string npy_shape_str(const std::vector<int64_t>& shape);
+// Throws spa::Error (naming `name`) unless every dimension is >= 0 and the product of the
+// non-zero ones times item_size fits int64, as numpy requires ("array is too big"); a zero
+// dimension does not excuse the others (fuzz/regressions/npy/zero-dim-overflow.npy).
+void check_npy_shape(const std::vector<int64_t>& shape, size_t item_size, const std::string& name);
 
 }  // namespace spa::io

@@ -937,6 +937,7 @@ class Vm {
     if (d.valid && d.kind == 'O') cfail(what + ": object arrays (dtype=object) are not supported");
     if (!d.valid)
       cfail(what + ": unsupported dtype '" + descr + "' (expected one of f4 f8 i1 i2 i4 i8 u1 u2 u4 u8 b1)");
+    check_npy_shape(shape, d.size, name_ + ": " + what);
     const Node& x = cnode(data);
     if (x.kind != NK::Bytes && x.kind != NK::Str)
       cfail(what + ": array data must be bytes, got a " + nk_name(x.kind));

@@ -145,6 +145,28 @@ for v in [(1, 0), (2, 0), (3, 0)]:
   }
 }
 
+// fuzz_npy found it: a zero dimension made the byte count 0, and numel() then overflowed int64
+// on the other dimensions (UB). numpy rejects such a shape ("array is too big"), so do we.
+TEST(Npy, ZeroDimensionDoesNotExcuseAnOverflowingShape) {
+  std::string header = "{'descr': '<i2', 'fortran_order': False, 'shape': (143, 444444444443, 4, 4444, 44444, 0), }";
+  header.resize(118, ' ');
+  header += '\n';
+  std::vector<uint8_t> bytes = {0x93, 'N', 'U', 'M', 'P', 'Y', 1, 0, static_cast<uint8_t>(header.size()), 0};
+  bytes.insert(bytes.end(), header.begin(), header.end());
+  try {
+    parse_npy(bytes, "zero.npy");
+    ADD_FAILURE() << "no error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("zero.npy: array is too big"), std::string::npos) << e.what();
+  }
+  // A zero-size array with sane dimensions is still fine, and so is its numel().
+  NpyArray a;
+  a.descr = "<f4";
+  a.shape = {0, int64_t(1) << 40, int64_t(1) << 40};
+  EXPECT_EQ(a.numel(), 0);
+  EXPECT_TRUE(a.to_vector<float>().empty());
+}
+
 TEST(Npz, ReadsSavezAndSavezCompressedWithObjectArraysSkipped) {
   SPA_REQUIRE_NUMPY();
   TempDir dir("npz");
