@@ -12,6 +12,7 @@
 #include <stb_image_write.h>
 #pragma GCC diagnostic pop
 
+#include <algorithm>
 #include <cstring>
 #include <limits>
 
@@ -30,6 +31,43 @@ void check_image(const Image& im, const std::string& what) {
             "{}: {} bytes of pixels, expected {}x{}x{}", what, im.pixels.size(), im.width, im.height, im.channels);
 }
 
+// Debian's stb_image 2.27 trusts a JPEG DHT segment's 16 code counts: their sum may reach 4080,
+// and stbi__build_huffman then writes past its 257-entry size table (and the values after it)
+// inside the decoder's heap struct (fuzz_image found it; stb 2.28 rejects n > 256). So every
+// DHT table stb would read is checked first, walking the markers as stb does: between segments
+// stb skips to the next 0xFF; after SOS, entropy-coded data runs to the first 0xFF followed by a
+// byte other than 0x00 and the restart markers 0xD0..0xD7.
+void check_jpeg_huffman_tables(const uint8_t* b, size_t n, const std::string& name) {
+  if (n < 2 || b[0] != 0xFF || b[1] != 0xD8) return;
+  size_t p = 2;
+  while (p < n) {
+    while (p < n && b[p] != 0xFF) ++p;  // junk between segments
+    while (p < n && b[p] == 0xFF) ++p;  // fill bytes
+    if (p >= n) return;
+    const uint8_t m = b[p++];
+    if (m == 0xD9) return;                                    // EOI
+    if (m == 0x00 || m == 0x01 || (m >= 0xD0 && m <= 0xD7)) continue;  // no length
+    if (p + 2 > n) return;
+    const size_t len = (size_t(b[p]) << 8) | b[p + 1];
+    if (len < 2) return;
+    if (m == 0xC4) {
+      // stb reads tables while the segment has bytes left, even one whose 17-byte header runs
+      // past the segment (or past the file: stb then reads zeros).
+      for (size_t q = p + 2; q < p + len && q < n;) {
+        size_t count = 0;
+        for (size_t i = 0; i < 16 && q + 1 + i < n; ++i) count += b[q + 1 + i];
+        SPA_CHECK(count <= 256, "{}: corrupt JPEG: a Huffman table (DHT) declares {} codes, at most 256 are possible",
+                  name, count);
+        q += 17 + count;
+      }
+    }
+    p = std::min(n, p + len);
+    if (m == 0xDA) {  // SOS: skip the entropy-coded data
+      while (p + 1 < n && !(b[p] == 0xFF && b[p + 1] != 0x00 && !(b[p + 1] >= 0xD0 && b[p + 1] <= 0xD7))) ++p;
+    }
+  }
+}
+
 void append_to_vector(void* ctx, void* data, int size) {
   auto* v = static_cast<std::vector<uint8_t>*>(ctx);
   v->insert(v->end(), static_cast<uint8_t*>(data), static_cast<uint8_t*>(data) + size);
@@ -40,6 +78,7 @@ void append_to_vector(void* ctx, void* data, int size) {
 Image decode_image(const uint8_t* bytes, size_t size, const std::string& name) {
   SPA_CHECK(size > 0 && size <= static_cast<size_t>(std::numeric_limits<int>::max()), "{}: empty or oversized image file ({} bytes)",
             name, size);
+  check_jpeg_huffman_tables(bytes, size, name);
   int w = 0, h = 0, c = 0;
   SPA_CHECK(stbi_info_from_memory(bytes, static_cast<int>(size), &w, &h, &c), "{}: cannot decode image: {}", name,
             stbi_failure_reason() ? stbi_failure_reason() : "unknown format");

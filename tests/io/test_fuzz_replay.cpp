@@ -181,5 +181,24 @@ TEST(FuzzReplay, Issue22PickleIsRejectedFastWithAClearError) {
   }
 }
 
+// fuzz_image found it: a JPEG Huffman table declaring more than 256 codes made Debian's
+// stb_image 2.27 write past its tables (UBSan: index 257 out of bounds); it is rejected before
+// stb sees it, and ordinary JPEGs still decode.
+TEST(FuzzReplay, JpegWithAnOversizedHuffmanTableIsRejected) {
+  const auto bad = read_file_bytes(kFuzzDir / "regressions" / "image" / "jpeg-dht-over-256-codes.jpg");
+  try {
+    decode_image(bad.data(), bad.size(), "dht.jpg");
+    ADD_FAILURE() << "no error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("dht.jpg: corrupt JPEG: a Huffman table (DHT) declares"), std::string::npos)
+        << e.what();
+  }
+  const auto good = read_file_bytes(kFuzzDir / "corpus" / "image" / "rgb8.jpg");
+  const Image im = decode_image(good.data(), good.size(), "rgb8.jpg");
+  EXPECT_EQ(im.width, 8);
+  EXPECT_EQ(im.height, 8);
+  EXPECT_EQ(im.channels, 3);
+}
+
 }  // namespace
 }  // namespace spa::io
