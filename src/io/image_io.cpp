@@ -15,6 +15,7 @@
 #include <algorithm>
 #include <cstring>
 #include <limits>
+#include <memory>
 
 #include "spa/core/error.h"
 #include "spa/core/fs.h"
@@ -82,17 +83,21 @@ Image decode_image(const uint8_t* bytes, size_t size, const std::string& name) {
   int w = 0, h = 0, c = 0;
   SPA_CHECK(stbi_info_from_memory(bytes, static_cast<int>(size), &w, &h, &c), "{}: cannot decode image: {}", name,
             stbi_failure_reason() ? stbi_failure_reason() : "unknown format");
+  // fuzz_image: a BMP may declare a height of 0 and still "decode" (fuzz/regressions/image/).
+  SPA_CHECK(w > 0 && h > 0 && c >= 1 && c <= 4, "{}: image has no pixels ({}x{}, {} channels)", name, w, h, c);
   SPA_CHECK(static_cast<int64_t>(w) * h <= (int64_t(1) << 28), "{}: image {}x{} is too large", name, w, h);
   const int want = c == 2 ? 4 : c;
   // stb holds the pixels (and for PNG the inflated rows) while we copy them: 3 copies at most.
   ReadMeter(kImageBudget, name, static_cast<int64_t>(size))
       .charge(static_cast<uint64_t>(w) * static_cast<uint64_t>(h) * static_cast<uint64_t>(want), 3,
               fmt::format("decoding a {}x{} image with {} channels", w, h, want).c_str());
-  unsigned char* px = stbi_load_from_memory(bytes, static_cast<int>(size), &w, &h, &c, want);
+  const int iw = w, ih = h;
+  std::unique_ptr<unsigned char, void (*)(void*)> px(
+      stbi_load_from_memory(bytes, static_cast<int>(size), &w, &h, &c, want), stbi_image_free);
   SPA_CHECK(px != nullptr, "{}: cannot decode image: {}", name, stbi_failure_reason() ? stbi_failure_reason() : "?");
+  SPA_CHECK(w == iw && h == ih, "{}: image header says {}x{}, the decoder produced {}x{}", name, iw, ih, w, h);
   Image im(w, h, want);
-  std::memcpy(im.pixels.data(), px, im.pixels.size());
-  stbi_image_free(px);
+  std::memcpy(im.pixels.data(), px.get(), im.pixels.size());
   return im;
 }
 
