@@ -63,6 +63,40 @@ TEST(Sampling, AreaWeightedChiSquareOnFaceAreas) {
   EXPECT_GT(chi_square(counts, uniform, n), df + 5 * std::sqrt(2 * df));
 }
 
+// Part-aware budgets: face f drawn with probability area_f x w_f / sum; plain area weighting
+// with no weights (same samples as the unweighted overload); bad weights are clear errors.
+TEST(Sampling, FaceWeightsScaleEachFacesShare) {
+  const Mesh m = jittered_grid(8, 8, 3);
+  const VecXf areas = face_areas(m.vertices, m.faces);
+  std::vector<float> w(static_cast<size_t>(areas.size()), 1.0f);
+  for (size_t f = 0; f < w.size(); f += 4) w[f] = 4.0f;  // every 4th face 4x denser
+  w[1] = 0.0f;                                            // and one face never drawn
+  double total = 0;
+  std::vector<double> prob(areas.size());
+  for (Eigen::Index f = 0; f < areas.size(); ++f) total += areas[f] * w[static_cast<size_t>(f)];
+  for (Eigen::Index f = 0; f < areas.size(); ++f) prob[f] = areas[f] * w[static_cast<size_t>(f)] / total;
+  const int64_t n = 200000;
+  const SurfaceSamples s = sample_surface(m, n, 42, w);
+  std::vector<double> counts(areas.size(), 0);
+  for (int64_t i = 0; i < n; ++i) counts[s.face_ids[i]] += 1;
+  EXPECT_EQ(counts[1], 0);
+  prob.erase(prob.begin() + 1);
+  counts.erase(counts.begin() + 1);
+  const double df = static_cast<double>(prob.size() - 1);
+  EXPECT_LT(chi_square(counts, prob, n), df + 5 * std::sqrt(2 * df)) << "counts do not follow area x weight";
+  // Area alone must fail the same statistic: the weights did something.
+  std::vector<double> by_area;
+  for (Eigen::Index f = 0; f < areas.size(); ++f)
+    if (f != 1) by_area.push_back(areas[f] / areas.cast<double>().sum());
+  EXPECT_GT(chi_square(counts, by_area, n), df + 5 * std::sqrt(2 * df));
+  // No weights: exactly the unweighted sampler.
+  EXPECT_EQ(sample_surface(m, 1000, 7, {}).points, sample_surface(m, 1000, 7).points);
+  EXPECT_THROW(sample_surface(m, 10, 1, std::vector<float>(3, 1.0f)), Error);
+  std::vector<float> bad(w);
+  bad[5] = -1.0f;
+  EXPECT_THROW(sample_surface(m, 10, 1, bad), Error);
+}
+
 TEST(Sampling, UniformInsideEachTriangle) {
   // One triangle split into its 4 midpoint sub-triangles (equal areas): counts must be equal.
   Mesh m;
