@@ -19,6 +19,25 @@ if(SPA_USE_PCH)
   target_precompile_headers(spa_cli REUSE_FROM spa_core)
 endif()
 
-add_executable(spa main.cpp)
-target_link_libraries(spa PRIVATE spa_cli)
+# Two programs (issue #23). spa-cli is the full program (LibTorch and everything). spa, the one
+# users run, is a small front without LibTorch: it answers --version, --help and `VERB --help`
+# from text spa-cli printed at build time (spa_help.inc) and execs spa-cli for everything else.
+add_executable(spa-cli main.cpp)
+target_link_libraries(spa-cli PRIVATE spa_cli)
+set_target_properties(spa-cli PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
+
+set(SPA_HELP_INC ${CMAKE_CURRENT_BINARY_DIR}/generated/spa_help.inc)
+add_custom_command(OUTPUT ${SPA_HELP_INC}
+  COMMAND ${CMAKE_COMMAND} -E make_directory ${CMAKE_CURRENT_BINARY_DIR}/generated
+  COMMAND ${CMAKE_COMMAND} -E env OMP_NUM_THREADS=1 $<TARGET_FILE:spa-cli> --dump-help ${SPA_HELP_INC}
+  DEPENDS spa-cli
+  COMMENT "Capturing every verb's --help from spa-cli for the spa front")
+add_executable(spa front.cpp ${SPA_HELP_INC})
+target_include_directories(spa PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
+target_compile_definitions(spa PRIVATE SPA_VERSION="${PROJECT_VERSION}")
+target_compile_options(spa PRIVATE -Wall -Wextra)
 set_target_properties(spa PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
+# Building `spa` builds what it runs: spa-cli, and the Open3D plugin when enabled.
+if(TARGET spa_open3d)
+  add_dependencies(spa spa_open3d)
+endif()

@@ -7,6 +7,7 @@ add_library(spa_bench STATIC
   bench_kernels.cpp
   bench_mesh.cpp
   bench_paper.cpp
+  bench_startup.cpp
 )
 target_include_directories(spa_bench PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(spa_bench PUBLIC spa_core)

@@ -1,11 +1,10 @@
 // `spa bench data`: time to load one scan frame in each X-Humans mesh format, and to sample
 // 51,200 oriented points (METHOD.md section 5, N per frame) from a 100k-face scan, against
 // Open3D's samplers on the same mesh in the same run.
-#include <open3d/geometry/PointCloud.h>
-#include <open3d/geometry/TriangleMesh.h>
 
 #include <CLI/CLI.hpp>
 #include <cstdio>
+#include <memory>
 
 #include "bench_suites.h"
 #include "bench_util.h"
@@ -20,23 +19,25 @@
 #include "spa/data/synthetic_subject.h"
 #include "spa/data/xhumans.h"
 #include "spa/io/npz.h"
+#include "spa/mesh/open3d_plugin.h"
 
 namespace spa::bench {
 
 int bench_data(const Args& args) {
   CLI::App app{"Times frame loading (pkl, ply, obj) and oriented point sampling against Open3D", "spa bench data"};
-  std::string model_path, work = (fs::temp_directory_path() / "spa_bench_data").string();
+  std::string model_path, work;  // default resolved after parsing, so that --help is the same everywhere
   int64_t faces = 100000, points = 51200;
   int reps = 5;
   app.add_option("--model", model_path, "SMPL-X model file (default: the synthetic model, seed 0)");
   app.add_option("--faces", faces, "scan faces")->capture_default_str();
   app.add_option("--points", points, "points sampled per frame")->capture_default_str();
   app.add_option("--reps", reps, "timed repetitions (median reported)")->capture_default_str();
-  app.add_option("--work", work, "scratch folder for the generated subject")->capture_default_str();
+  app.add_option("--work", work, "scratch folder for the generated subject (default: spa_bench_data in the temp folder)");
   cli::CommonOptions common;
   cli::add_common_options(app, common);
   if (auto rc = cli::parse_args(app, args)) return *rc;
   cli::apply_common_options(common);
+  if (work.empty()) work = (fs::temp_directory_path() / "spa_bench_data").string();
 
   body::SmplxModel model;
   if (model_path.empty()) {
@@ -63,20 +64,15 @@ int bench_data(const Args& args) {
               static_cast<long long>(scan_ply.num_faces()), static_cast<long long>(scan_ply.num_vertices()),
               static_cast<long long>(frame.scan.num_vertices()), make_s);
 
-  // Open3D on the same (welded, vertex-coloured) mesh.
-  open3d::geometry::TriangleMesh o3d;
-  for (int64_t v = 0; v < scan_ply.num_vertices(); ++v) {
-    o3d.vertices_.emplace_back(scan_ply.vertices.row(v).cast<double>().transpose());
-    o3d.vertex_colors_.emplace_back(scan_ply.colors.row(v).cast<double>().transpose() / 255.0);
-    o3d.vertex_normals_.emplace_back(scan_ply.normals.row(v).cast<double>().transpose());
-  }
-  for (int64_t f = 0; f < scan_ply.num_faces(); ++f) o3d.triangles_.emplace_back(scan_ply.faces.row(f).transpose());
-  o3d.ComputeTriangleNormals();
+  // Open3D (its plugin, spa/mesh/open3d_plugin.h) on the same (welded, vertex-coloured) mesh.
+  const mesh::Open3dApi& o3d_api = mesh::open3d_api();
+  std::unique_ptr<void, void (*)(void*)> o3d(
+      o3d_api.mesh_create(scan_ply.vertices, scan_ply.colors, scan_ply.normals, scan_ply.faces), o3d_api.mesh_free);
   const Timing ours_u = time_it([&] { data::sample_surface(scan_ply, points, 1); }, reps);
   const Timing ours_tex = time_it([&] { data::sample_surface(frame.scan, points, 1); }, reps);
-  const Timing o3d_u = time_it([&] { o3d.SamplePointsUniformly(static_cast<size_t>(points), true); }, reps);
+  const Timing o3d_u = time_it([&] { o3d_api.sample_uniform(o3d.get(), points); }, reps);
   const Timing ours_e = time_it([&] { data::sample_surface_even(scan_ply, points, 1); }, std::max(1, reps / 2));
-  const Timing o3d_e = time_it([&] { o3d.SamplePointsPoissonDisk(static_cast<size_t>(points), 5, nullptr, true); },
+  const Timing o3d_e = time_it([&] { o3d_api.sample_poisson_disk(o3d.get(), points); },
                                std::max(1, reps / 2));
   const data::SurfaceSamples s = data::sample_surface(scan_ply, points, 1);
   const std::vector<int> table = data::smplx_vertex_regions(model);

@@ -14,5 +14,6 @@ int bench_kernels(const Args& args);  // KNN, Chamfer, EMD, network steps (issue
 int bench_mesh(const Args& args);     // our mesher vs Open3D screened Poisson (issue #7)
 int bench_animate(const Args& args);  // frames per second of spa animate (issue #6)
 int bench_paper(const Args& args);    // the paper's Tables 2 and 3 on synthetic subjects (issue #8)
+int bench_startup(const Args& args);  // whole-process start-up, model loading and posing (issue #23)
 
 }  // namespace spa::bench

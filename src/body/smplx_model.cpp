@@ -31,19 +31,20 @@ const std::vector<int64_t> kExtraVertexIds = {9120, 9929, 9448, 616,  6,    5770
                                               5361, 4933, 5058, 5169, 5286, 8079, 7669, 7794, 7905, 8022};
 
 // Shape and dtype checks over the arrays of one model file; every error names the file and key.
+// release() drops an array once it is converted, so that its memory goes as soon as nothing else
+// holds it.
 class Validator {
  public:
-  Validator(const SmplxArrays& arrays, std::string source) : arrays_(arrays), source_(std::move(source)) {}
+  Validator(SmplxArrays& arrays, std::string source) : arrays_(arrays), source_(std::move(source)) {
+    for (const auto& [k, v] : arrays_) present_ += (present_.empty() ? "" : ", ") + k;
+  }
 
   bool has(const std::string& key) const { return arrays_.count(key) > 0; }
 
   const torch::Tensor& get(const std::string& key) const {
     auto it = arrays_.find(key);
-    if (it == arrays_.end()) {
-      std::string present;
-      for (const auto& [k, v] : arrays_) present += (present.empty() ? "" : ", ") + k;
-      SPA_THROW("{}: missing key '{}' (an SMPL-X model file needs it); the file has: {}", source_, key, present);
-    }
+    SPA_CHECK(it != arrays_.end(), "{}: missing key '{}' (an SMPL-X model file needs it); the file has: {}", source_,
+              key, present_);
     SPA_CHECK(it->second.defined(), "{}: key '{}' holds no array", source_, key);
     return it->second;
   }
@@ -75,16 +76,36 @@ class Validator {
     SPA_CHECK(ok, "{}: key '{}' has shape {}, expected {}", source_, key, shape_str(t.sizes()), what);
   }
 
-  const std::string& source() const { return source_; }
+  void release(const std::string& key) { arrays_.erase(key); }
 
  private:
-  const SmplxArrays& arrays_;
-  std::string source_;
+  SmplxArrays& arrays_;
+  std::string source_, present_;
 };
+
+// J_regressor [J,V] @ x [V,C] over the vertices the regressor uses (a model's regressor is
+// sparse: a few vertices per joint), so that folding it into the 400 shape directions of a v1.1
+// model costs milliseconds instead of a dense [55,V] x [V,1200] float64 product. Zero columns add
+// exactly nothing, so only the order of the summation differs from the dense product.
+torch::Tensor regress(const torch::Tensor& jr, const torch::Tensor& x) {
+  const auto used = (jr != 0).any(0).nonzero().squeeze(1);  // [K] int64
+  if (used.size(0) * 2 > jr.size(1)) return torch::matmul(jr, x);
+  return torch::matmul(jr.index_select(1, used), x.index_select(0, used));
+}
+
+// float32 copy of x in one pass (x may be a strided view).
+torch::Tensor to_float32(const torch::Tensor& x) {
+  return torch::empty(x.sizes(), x.options().dtype(torch::kFloat32)).copy_(x);
+}
 
 }  // namespace
 
 SmplxModel SmplxModel::from_arrays(const SmplxArrays& arrays, const std::string& source) {
+  SmplxArrays shared = arrays;  // shares the tensors' memory
+  return from_arrays_consumed(std::move(shared), source);
+}
+
+SmplxModel SmplxModel::from_arrays_consumed(SmplxArrays&& arrays, const std::string& source) {
   Validator val(arrays, source);
   SmplxModel m;
   m.source_ = source;
@@ -130,8 +151,26 @@ SmplxModel SmplxModel::from_arrays(const SmplxArrays& arrays, const std::string&
   m.num_expression_ = std::min<int64_t>(10, nx);
 
   const int64_t P = 9 * (J - 1);
-  auto pd = val.floating("posedirs", {V, 3, P}, fmt::format("({}, 3, {}) = 9 x (J-1) pose features", Vs, P));
+  {
+    auto pd = val.floating("posedirs", {V, 3, P}, fmt::format("({}, 3, {}) = 9 x (J-1) pose features", Vs, P));
+    // posedirs as the smplx package multiplies them: [486, V*3] so that pose_feature @ posedirs.
+    m.posedirs_ = to_float32(pd.reshape({V * 3, P}).t());
+    val.release("posedirs");
+  }
   auto jr = val.floating("J_regressor", {J, V}, fmt::format("(J=55, {}), dense", Vs));
+  {
+    // The shape and expression bases as multiplied, [n,V*3]; SMPLX.md step 4, J = J_regressor @
+    // v_shaped, is linear in betas and expression: fold the regressor into the bases once,
+    // J = J_template + betas @ J_shape_basis + expr @ J_expr_basis (products in float64).
+    auto basis = sd.reshape({V * 3, n}).t();  // [n,V*3]
+    m.shape_basis_ = to_float32(basis.narrow(0, 0, ns));
+    m.expr_basis_ = to_float32(basis.narrow(0, nx_start, nx));
+    auto jdirs = regress(jr, sd.reshape({V, 3 * n})).view({J, 3, n}).permute({2, 0, 1}).reshape({n, J * 3});  // [n,165]
+    m.J_shape_basis_ = to_float32(jdirs.narrow(0, 0, ns));
+    m.J_expr_basis_ = to_float32(jdirs.narrow(0, nx_start, nx));
+    sd = torch::Tensor();
+    val.release("shapedirs");
+  }
   auto w = val.floating("weights", {V, J}, fmt::format("({}, J=55)", Vs));
   {
     auto rows = w.sum(1);
@@ -172,17 +211,7 @@ SmplxModel SmplxModel::from_arrays(const SmplxArrays& arrays, const std::string&
   m.faces_ = f;
   m.weights_ = w.to(torch::kFloat32);
   m.J_regressor_ = jr.to(torch::kFloat32);
-  auto basis = sd.reshape({V * 3, n}).t();  // [n,V*3]
-  m.shape_basis_ = basis.narrow(0, 0, ns).to(torch::kFloat32).contiguous();
-  m.expr_basis_ = basis.narrow(0, nx_start, nx).to(torch::kFloat32).contiguous();
-  // posedirs as the smplx package multiplies them: [486, V*3] so that pose_feature @ posedirs.
-  m.posedirs_ = pd.reshape({V * 3, P}).t().to(torch::kFloat32).contiguous();
-  // SMPLX.md step 4, J = J_regressor @ v_shaped, is linear in betas and expression: fold the
-  // regressor into the bases once, J = J_template + betas @ J_shape_basis + expr @ J_expr_basis.
-  m.J_template_ = torch::matmul(jr, vt).to(torch::kFloat32);                                    // [55,3]
-  auto jdirs = torch::matmul(jr, sd.permute({2, 0, 1})).reshape({n, J * 3});                   // [n,165]
-  m.J_shape_basis_ = jdirs.narrow(0, 0, ns).to(torch::kFloat32).contiguous();
-  m.J_expr_basis_ = jdirs.narrow(0, nx_start, nx).to(torch::kFloat32).contiguous();
+  m.J_template_ = regress(jr, vt).to(torch::kFloat32);  // [55,3]
   m.hands_components_l_ = hcl.to(torch::kFloat32);
   m.hands_components_r_ = hcr.to(torch::kFloat32);
   m.hands_mean_l_ = hml.to(torch::kFloat32);

@@ -3,9 +3,12 @@
 #include <zlib.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cstring>
+#include <exception>
 #include <limits>
 #include <set>
+#include <thread>
 
 #include "spa/core/error.h"
 #include "spa/core/fs.h"
@@ -188,60 +191,107 @@ NpzMap parse_npz(const uint8_t* bytes, size_t size, const std::string& name, std
   SPA_CHECK(n_entries <= cd_size / 46, "{}: corrupt zip: {} entries cannot fit in a {}-byte central directory",
             name, n_entries, cd_size);
 
-  NpzMap out;
-  std::set<std::string> seen;
+  // Pass 1 (serial): read the directory and check each member's headers, stopping at the first
+  // error. Pass 2: inflate and CRC-check the members before it in parallel (issue #23: a body
+  // model's members are 10-120 MB each). Pass 3 (serial, in directory order): parse them; the
+  // first error in directory order is the one thrown, as when everything ran in one loop.
+  struct Member {
+    Entry e;
+    std::string what;
+    const uint8_t* src = nullptr;
+    std::vector<uint8_t> raw;
+    std::exception_ptr error;
+  };
+  std::vector<Member> members;
+  std::exception_ptr header_error;
   // Members cannot legitimately inflate to more than DEFLATE's 1032:1 of the whole file (guards
   // against overlapping members that re-inflate the same data).
   uint64_t total_budget = static_cast<uint64_t>(size) * 1032 + 64;
   size_t p = static_cast<size_t>(cd_offset);
   const size_t cd_end = static_cast<size_t>(cd_offset + cd_size);
-  for (uint64_t i = 0; i < n_entries; ++i) {
-    SPA_CHECK(p + 46 <= cd_end && rd32(bytes + p) == kCentralSig,
-              "{}: corrupt zip: central directory entry {} of {} missing at offset {}", name, i, n_entries, p);
-    Entry e;
-    e.flags = rd16(bytes + p + 8);
-    e.method = rd16(bytes + p + 10);
-    e.crc = rd32(bytes + p + 16);
-    e.comp = rd32(bytes + p + 20);
-    e.uncomp = rd32(bytes + p + 24);
-    const size_t nlen = rd16(bytes + p + 28), xlen = rd16(bytes + p + 30), clen = rd16(bytes + p + 32);
-    e.local_offset = rd32(bytes + p + 42);
-    SPA_CHECK(p + 46 + nlen + xlen + clen <= cd_end, "{}: corrupt zip: central directory entry {} is truncated",
-              name, i);
-    e.name.assign(reinterpret_cast<const char*>(bytes + p + 46), nlen);
-    const std::string what = name + ":" + e.name;
-    apply_zip64_extra(bytes + p + 46 + nlen, xlen, e, e.uncomp == k32, e.comp == k32, e.local_offset == k32, what);
-    p += 46 + nlen + xlen + clen;
+  try {
+    for (uint64_t i = 0; i < n_entries; ++i) {
+      SPA_CHECK(p + 46 <= cd_end && rd32(bytes + p) == kCentralSig,
+                "{}: corrupt zip: central directory entry {} of {} missing at offset {}", name, i, n_entries, p);
+      Entry e;
+      e.flags = rd16(bytes + p + 8);
+      e.method = rd16(bytes + p + 10);
+      e.crc = rd32(bytes + p + 16);
+      e.comp = rd32(bytes + p + 20);
+      e.uncomp = rd32(bytes + p + 24);
+      const size_t nlen = rd16(bytes + p + 28), xlen = rd16(bytes + p + 30), clen = rd16(bytes + p + 32);
+      e.local_offset = rd32(bytes + p + 42);
+      SPA_CHECK(p + 46 + nlen + xlen + clen <= cd_end, "{}: corrupt zip: central directory entry {} is truncated",
+                name, i);
+      e.name.assign(reinterpret_cast<const char*>(bytes + p + 46), nlen);
+      const std::string what = name + ":" + e.name;
+      apply_zip64_extra(bytes + p + 46 + nlen, xlen, e, e.uncomp == k32, e.comp == k32, e.local_offset == k32, what);
+      p += 46 + nlen + xlen + clen;
 
-    if (!e.name.empty() && e.name.back() == '/') continue;  // directory entry
-    SPA_CHECK(!(e.flags & 1), "{}: member is encrypted; encrypted zip archives are not supported", what);
-    SPA_CHECK(e.method == 0 || e.method == 8,
-              "{}: unsupported compression method {} (expected 0 = STORED or 8 = DEFLATE)", what, e.method);
-    // Local header: only its name and extra lengths matter (numpy writes 0xFFFFFFFF sizes there
-    // and the true ones in the central directory).
-    SPA_CHECK(e.local_offset <= size && size - e.local_offset >= 30 && rd32(bytes + e.local_offset) == kLocalSig,
-              "{}: truncated or corrupt zip: no local file header at offset {} (file has {} bytes)", what,
-              e.local_offset, size);
-    const uint8_t* lh = bytes + e.local_offset;
-    const uint64_t data_start = e.local_offset + 30 + rd16(lh + 26) + rd16(lh + 28);
-    SPA_CHECK(data_start <= size && e.comp <= size - data_start,
-              "{}: truncated zip: member data needs {} bytes at offset {}, file has {} bytes", what, e.comp,
-              data_start, size);
-    const uint8_t* src = bytes + data_start;
-    SPA_CHECK(e.uncomp <= total_budget, "{}: members inflate to more than the archive can hold (corrupt zip)", what);
-    total_budget -= e.uncomp;
-    std::vector<uint8_t> raw;
-    if (e.method == 0) {
-      SPA_CHECK(e.comp == e.uncomp, "{}: STORED member with compressed size {} != uncompressed size {}", what,
-                e.comp, e.uncomp);
-      raw.assign(src, src + e.comp);
-    } else {
-      raw = inflate_raw(src, static_cast<size_t>(e.comp), e.uncomp, what);
+      if (!e.name.empty() && e.name.back() == '/') continue;  // directory entry
+      SPA_CHECK(!(e.flags & 1), "{}: member is encrypted; encrypted zip archives are not supported", what);
+      SPA_CHECK(e.method == 0 || e.method == 8,
+                "{}: unsupported compression method {} (expected 0 = STORED or 8 = DEFLATE)", what, e.method);
+      // Local header: only its name and extra lengths matter (numpy writes 0xFFFFFFFF sizes there
+      // and the true ones in the central directory).
+      SPA_CHECK(e.local_offset <= size && size - e.local_offset >= 30 && rd32(bytes + e.local_offset) == kLocalSig,
+                "{}: truncated or corrupt zip: no local file header at offset {} (file has {} bytes)", what,
+                e.local_offset, size);
+      const uint8_t* lh = bytes + e.local_offset;
+      const uint64_t data_start = e.local_offset + 30 + rd16(lh + 26) + rd16(lh + 28);
+      SPA_CHECK(data_start <= size && e.comp <= size - data_start,
+                "{}: truncated zip: member data needs {} bytes at offset {}, file has {} bytes", what, e.comp,
+                data_start, size);
+      SPA_CHECK(e.uncomp <= total_budget, "{}: members inflate to more than the archive can hold (corrupt zip)", what);
+      total_budget -= e.uncomp;
+      SPA_CHECK(e.method != 0 || e.comp == e.uncomp,
+                "{}: STORED member with compressed size {} != uncompressed size {}", what, e.comp, e.uncomp);
+      members.push_back({std::move(e), what, bytes + data_start, {}, nullptr});
     }
-    const uint32_t crc = crc32_of(raw.data(), raw.size());
-    SPA_CHECK(crc == e.crc, "{}: bad CRC-32: data has {:08x}, the zip directory says {:08x} (corrupt file)", what,
-              crc, e.crc);
+  } catch (...) {
+    header_error = std::current_exception();
+  }
 
+  auto unpack = [](Member& m) {
+    try {
+      if (m.e.method == 0)
+        m.raw.assign(m.src, m.src + m.e.comp);
+      else
+        m.raw = inflate_raw(m.src, static_cast<size_t>(m.e.comp), m.e.uncomp, m.what);
+      const uint32_t crc = crc32_of(m.raw.data(), m.raw.size());
+      SPA_CHECK(crc == m.e.crc, "{}: bad CRC-32: data has {:08x}, the zip directory says {:08x} (corrupt file)",
+                m.what, crc, m.e.crc);
+    } catch (...) {
+      m.error = std::current_exception();
+    }
+  };
+  // Largest first onto min(cores, members) threads; small archives stay on this thread.
+  uint64_t total_uncomp = 0;
+  for (const Member& m : members) total_uncomp += m.e.uncomp;
+  const size_t threads = std::min<size_t>(std::max(1u, std::thread::hardware_concurrency()), members.size());
+  if (threads > 1 && total_uncomp >= (8u << 20)) {
+    std::vector<size_t> order(members.size());
+    for (size_t i = 0; i < order.size(); ++i) order[i] = i;
+    std::sort(order.begin(), order.end(), [&](size_t a, size_t b) { return members[a].e.uncomp > members[b].e.uncomp; });
+    std::atomic<size_t> next{0};
+    auto worker = [&] {
+      for (size_t k; (k = next.fetch_add(1)) < order.size();) unpack(members[order[k]]);
+    };
+    std::vector<std::thread> pool;
+    for (size_t t = 1; t < threads; ++t) pool.emplace_back(worker);
+    worker();
+    for (auto& t : pool) t.join();
+  } else {
+    for (Member& m : members) unpack(m);
+  }
+
+  NpzMap out;
+  std::set<std::string> seen;
+  for (Member& m : members) {
+    if (m.error) std::rethrow_exception(m.error);
+    const Entry& e = m.e;
+    const std::string& what = m.what;
+    std::vector<uint8_t> raw = std::move(m.raw);  // freed at the end of this iteration
     const std::string key = member_key(e.name);
     SPA_CHECK(seen.insert(key).second, "{}: duplicate member '{}'", name, e.name);
     if (raw.size() < 6 || std::memcmp(raw.data(), "\x93NUMPY", 6) != 0) {
@@ -260,6 +310,7 @@ NpzMap parse_npz(const uint8_t* bytes, size_t size, const std::string& name, std
     }
     out.emplace(key, std::move(a));
   }
+  if (header_error) std::rethrow_exception(header_error);
   return out;
 }
 

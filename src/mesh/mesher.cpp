@@ -1,9 +1,6 @@
 #include "spa/mesh/mesher.h"
 
 #include <ATen/Parallel.h>
-#include <open3d/geometry/PointCloud.h>
-#include <open3d/geometry/TriangleMesh.h>
-#include <open3d/utility/Logging.h>
 
 #include <chrono>
 #include <cmath>
@@ -14,6 +11,7 @@
 #include "spa/core/log.h"
 #include "spa/geometry/knn.h"
 #include "spa/mesh/marching_cubes.h"
+#include "spa/mesh/open3d_plugin.h"
 #include "spa/mesh/point_projection.h"
 #include "spa/mesh/spectral_poisson.h"
 
@@ -203,39 +201,14 @@ Mesh open3d_poisson(const MatX3f& points, const MatX3f& normals, const MesherOpt
   SPA_CHECK(o.depth >= 1 && o.depth <= 14, "reconstruct_surface: open3d depth {} out of range [1, 14]", o.depth);
   SPA_CHECK(o.trim_quantile >= 0 && o.trim_quantile < 1,
             "reconstruct_surface: trim_quantile {} out of range [0, 1)", o.trim_quantile);
-  open3d::geometry::PointCloud pcd;
-  pcd.points_.resize(points.rows());
-  pcd.normals_.resize(points.rows());
-  for (int64_t i = 0; i < points.rows(); ++i) {
-    pcd.points_[i] = points.row(i).cast<double>().transpose();
-    pcd.normals_[i] = normals.row(i).cast<double>().transpose().normalized();
-  }
-  const auto level = open3d::utility::GetVerbosityLevel();
-  open3d::utility::SetVerbosityLevel(open3d::utility::VerbosityLevel::Error);
-  double t = now_s();
-  auto [tm, density] = open3d::geometry::TriangleMesh::CreateFromPointCloudPoisson(
-      pcd, static_cast<size_t>(o.depth), 0.f, 1.1f, false, std::max(1, at::get_num_threads()));
-  open3d::utility::SetVerbosityLevel(level);
-  st->stage_seconds["poisson"] = now_s() - t;
-  if (o.trim_quantile > 0 && !density.empty()) {
-    std::vector<double> sorted = density;
-    const size_t q = static_cast<size_t>(o.trim_quantile * (sorted.size() - 1));
-    std::nth_element(sorted.begin(), sorted.begin() + q, sorted.end());
-    const double thr = sorted[q];
-    std::vector<bool> drop(density.size());
-    std::vector<double> kept;
-    for (size_t i = 0; i < density.size(); ++i) {
-      drop[i] = density[i] < thr;
-      if (!drop[i]) kept.push_back(density[i]);
-    }
-    tm->RemoveVerticesByMask(drop);
-    density = std::move(kept);
-  }
+  const Open3dApi& api = open3d_api();  // throws naming where it looked when the plugin is absent
   Mesh m;
-  m.vertices.resize(tm->vertices_.size(), 3);
-  for (size_t i = 0; i < tm->vertices_.size(); ++i) m.vertices.row(i) = tm->vertices_[i].cast<float>().transpose();
-  m.faces.resize(tm->triangles_.size(), 3);
-  for (size_t i = 0; i < tm->triangles_.size(); ++i) m.faces.row(i) = tm->triangles_[i].transpose();
+  std::vector<double> density;
+  double t = now_s();
+  const std::string err = api.poisson(points, normals, o.depth, at::get_num_threads(), o.trim_quantile, &m.vertices,
+                                      &m.faces, &density);
+  SPA_CHECK(err.empty(), "reconstruct_surface (open3d): {}", err);
+  st->stage_seconds["poisson"] = now_s() - t;
   VecXf dens(density.size());
   for (size_t i = 0; i < density.size(); ++i) dens[i] = static_cast<float>(density[i]);
   if (dens.rows() == m.vertices.rows()) m.vertex_properties["density"] = std::move(dens);

@@ -56,6 +56,12 @@ FrameRange FrameRange::parse(const std::string& text) {
   return r;
 }
 
+bool is_motion_sequence(const fs::path& source) {
+  std::error_code ec;
+  if (fs::is_directory(source, ec)) return true;
+  return source.extension() == ".npz" && !io::read_npz(source).count("global_orient");
+}
+
 std::vector<MotionFrame> load_motion(const fs::path& source, const body::SmplxModel& model, const FrameRange& range) {
   std::error_code ec;
   SPA_CHECK(fs::exists(source, ec), "motion source '{}' does not exist", source.string());
@@ -64,16 +70,24 @@ std::vector<MotionFrame> load_motion(const fs::path& source, const body::SmplxMo
     if (fs::is_directory(source / "SMPLX")) {
       read_take(source, "", model, frames);
     } else {
-      // A split folder (train/ or test/): every take in name order.
-      std::vector<fs::path> takes;
-      for (const auto& e : fs::directory_iterator(source))
+      // A split folder (train/ or test/): every take in name order; else a folder of params files.
+      std::vector<fs::path> takes, params;
+      for (const auto& e : fs::directory_iterator(source)) {
+        const std::string ext = e.path().extension().string();
         if (e.is_directory() && fs::is_directory(e.path() / "SMPLX")) takes.push_back(e.path());
+        if (e.is_regular_file() && (ext == ".json" || ext == ".pkl" || ext == ".npz")) params.push_back(e.path());
+      }
       std::sort(takes.begin(), takes.end());
-      SPA_CHECK(!takes.empty(), "motion source '{}' is a folder without SMPLX/ and without take folders that have one",
+      std::sort(params.begin(), params.end());
+      SPA_CHECK(!takes.empty() || !params.empty(),
+                "motion source '{}' is a folder without SMPLX/, without take folders that have one and without "
+                "params files (.json / .pkl / .npz)",
                 source.string());
       for (const auto& t : takes) read_take(t, t.filename().string() + "/", model, frames);
+      if (takes.empty())
+        for (const auto& f : params) frames.push_back({f.stem().string(), body::load_params(f, model), {}});
     }
-  } else if (source.extension() == ".npz" && !io::read_npz(source).count("global_orient")) {
+  } else if (is_motion_sequence(source)) {
     // AMASS / GRAB sequence (a single-frame params .npz has X-Humans keys instead).
     const auto seq = data::read_amass_npz(source, model);
     for (size_t i = 0; i < seq.size(); ++i) frames.push_back({fmt::format("frame_{:05}", i), seq[i], {}});

@@ -74,6 +74,10 @@ class SmplxModel {
   static SmplxModel load(const fs::path& path);
   static SmplxModel from_npz(const io::NpzMap& arrays, const std::string& source);
   static SmplxModel from_arrays(const SmplxArrays& arrays, const std::string& source);
+  // The same, but each array is released from `arrays` (left empty) once it is converted, so the
+  // float64 arrays of a model file and their float32 copies are not all alive at once (load()
+  // uses it; issue #23).
+  static SmplxModel from_arrays_consumed(SmplxArrays&& arrays, const std::string& source);
 
   SmplxOutput forward(const SmplxParams& params, const SmplxForwardOptions& options = {}) const;
 

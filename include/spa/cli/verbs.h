@@ -20,4 +20,8 @@ int verb_render(const Args& args);
 int verb_bench(const Args& args);
 int verb_demo(const Args& args);
 
+// The verbs and the bench suites by name, in the order `spa --help` / `spa bench --help` list them.
+std::vector<std::string> verb_names();
+std::vector<std::string> bench_suite_names();
+
 }  // namespace spa::cli

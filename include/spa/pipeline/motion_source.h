@@ -1,5 +1,6 @@
-// Motion input for animate / eval: an X-Humans take folder (or a split folder holding takes), a
-// GRAB / AMASS SMPL-X .npz sequence, or one SMPL-X params file (.pkl / .json / .npz).
+// Motion input for animate / eval / pose: an X-Humans take folder (or a split folder holding
+// takes), a folder of SMPL-X params files (.json / .pkl / .npz, name order), a GRAB / AMASS SMPL-X
+// .npz sequence, or one SMPL-X params file (.pkl / .json / .npz).
 #pragma once
 #include <optional>
 #include <string>
@@ -21,6 +22,10 @@ struct FrameRange {
   int64_t first = 0, last = -1;  // last < 0: to the end
   static FrameRange parse(const std::string& text);
 };
+
+// True when `source` is a sequence (a folder, or an .npz without the X-Humans params keys, i.e.
+// AMASS / GRAB), false for one params file.
+bool is_motion_sequence(const fs::path& source);
 
 // Reads the motion; throws spa::Error naming the source if it is missing, empty or unreadable.
 std::vector<MotionFrame> load_motion(const fs::path& source, const body::SmplxModel& model,
