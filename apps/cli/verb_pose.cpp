@@ -5,6 +5,8 @@
 #include "spa/body/smplx_model.h"
 #include "spa/cli/cli_util.h"
 #include "spa/cli/verbs.h"
+#include "spa/core/error.h"
+#include "spa/core/fs.h"
 #include "spa/core/log.h"
 #include "spa/core/progress.h"
 #include "spa/core/torch_eigen.h"

@@ -428,19 +428,19 @@ NpyHeader parse_npy_header(const uint8_t* bytes, size_t size, const std::string&
   return h;
 }
 
-NpyArray parse_npy(const uint8_t* bytes, size_t size, const std::string& name) {
+namespace {
+
+// Everything parse_npy checks; the data bytes start at *data_offset and are not copied here.
+NpyArray parse_npy_checked(const uint8_t* bytes, size_t size, const std::string& name, size_t* data_offset) {
   const NpyHeader h = parse_npy_header(bytes, size, name);
+  *data_offset = h.data_offset;
   NpyArray a;
   a.descr = h.descr;
   a.shape = h.shape;
   a.fortran_order = h.fortran_order;
   const DtypeInfo d = dtype_info(h.descr);
   const size_t avail = size - h.data_offset;
-  if (d.valid && d.kind == 'O') {
-    // Pickled object payload: kept opaque (no code execution; callers skip these arrays).
-    a.data.assign(bytes + h.data_offset, bytes + size);
-    return a;
-  }
+  if (d.valid && d.kind == 'O') return a;  // pickled object payload: kept opaque (no code execution)
   SPA_CHECK(d.valid, "{}: unsupported dtype '{}' (expected one of f4 f8 i1 i2 i4 i8 u1 u2 u4 u8 b1, Un, Sn)",
             name, h.descr);
   // Overflow-safe element count: every partial product must fit in the bytes present.
@@ -456,7 +456,23 @@ NpyArray parse_npy(const uint8_t* bytes, size_t size, const std::string& name) {
   }
   SPA_CHECK(need == avail, "{}: .npy data size mismatch: dtype '{}' shape {} needs {} bytes, file has {}", name,
             h.descr, npy_shape_str(h.shape), need, avail);
-  a.data.assign(bytes + h.data_offset, bytes + size);
+  return a;
+}
+
+}  // namespace
+
+NpyArray parse_npy(const uint8_t* bytes, size_t size, const std::string& name) {
+  size_t offset = 0;
+  NpyArray a = parse_npy_checked(bytes, size, name, &offset);
+  a.data.assign(bytes + offset, bytes + size);
+  return a;
+}
+
+NpyArray parse_npy_owned(std::vector<uint8_t>&& bytes, const std::string& name) {
+  size_t offset = 0;
+  NpyArray a = parse_npy_checked(bytes.data(), bytes.size(), name, &offset);
+  bytes.erase(bytes.begin(), bytes.begin() + static_cast<std::ptrdiff_t>(offset));  // in place
+  a.data = std::move(bytes);
   return a;
 }
 

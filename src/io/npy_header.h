@@ -5,6 +5,8 @@
 #include <string>
 #include <vector>
 
+#include "spa/io/npy.h"
+
 namespace spa::io {
 
 struct NpyHeader {
@@ -25,5 +27,9 @@ struct DtypeInfo {
 DtypeInfo dtype_info(const std::string& descr);
 NpyHeader parse_npy_header(const uint8_t* bytes, size_t size, const std::string& name);
 std::string npy_shape_str(const std::vector<int64_t>& shape);
+
+// parse_npy, taking over `bytes`: the header is cut off in place and the buffer becomes the
+// array's data, so a large member is not copied (npz.cpp; issue #23).
+NpyArray parse_npy_owned(std::vector<uint8_t>&& bytes, const std::string& name);
 
 }  // namespace spa::io

@@ -291,7 +291,7 @@ NpzMap parse_npz(const uint8_t* bytes, size_t size, const std::string& name, std
     if (m.error) std::rethrow_exception(m.error);
     const Entry& e = m.e;
     const std::string& what = m.what;
-    std::vector<uint8_t> raw = std::move(m.raw);  // freed at the end of this iteration
+    std::vector<uint8_t> raw = std::move(m.raw);  // becomes the array's data (or is freed here)
     const std::string key = member_key(e.name);
     SPA_CHECK(seen.insert(key).second, "{}: duplicate member '{}'", name, e.name);
     if (raw.size() < 6 || std::memcmp(raw.data(), "\x93NUMPY", 6) != 0) {
@@ -301,7 +301,7 @@ NpzMap parse_npz(const uint8_t* bytes, size_t size, const std::string& name, std
       if (skipped) skipped->push_back(key);
       continue;
     }
-    NpyArray a = parse_npy(raw, what);
+    NpyArray a = parse_npy_owned(std::move(raw), what);
     if (a.is_object()) {
       log::info("{}: skipping object array '{}' (shape {}; pickled Python objects are not loaded)", name, key,
                 a.shape_str());
