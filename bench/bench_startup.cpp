@@ -38,11 +38,25 @@ struct ProcessRun {
   std::string err;  // stderr when rc != 0
 };
 
-// Runs argv[0] with argv (stdout to /dev/null, stderr kept for a failure message).
-ProcessRun run_process(const std::vector<std::string>& argv) {
+// GNU time, which starts the measured program from its own small process. A child forked from
+// this one (LibTorch and a model loaded) would inherit this process's resident set in its peak
+// RSS (Linux keeps the high-water mark across fork and exec).
+const char* kGnuTime = "/usr/bin/time";
+
+// Runs argv[0] with argv (stdout to /dev/null, stderr kept for a failure message). Wall time is
+// measured here; CPU time and peak RSS come from GNU time when it is installed, else from wait4
+// (peak RSS then includes this process's own).
+ProcessRun run_process(const std::vector<std::string>& in_argv, bool* via_time = nullptr) {
   char err_path[] = "/tmp/spa_bench_startup_XXXXXX";
   const int err_fd = mkstemp(err_path);
   SPA_CHECK(err_fd >= 0, "bench startup: cannot create a temporary file");
+  char res_path[] = "/tmp/spa_bench_startup_rXXXXXX";
+  const int res_fd = mkstemp(res_path);
+  SPA_CHECK(res_fd >= 0, "bench startup: cannot create a temporary file");
+  const bool gnu_time = access(kGnuTime, X_OK) == 0;
+  if (via_time) *via_time = gnu_time;
+  std::vector<std::string> argv = in_argv;
+  if (gnu_time) argv.insert(argv.begin(), {kGnuTime, "-q", "-f", "%U %S %M", "-o", res_path});
   std::vector<char*> cargv;
   for (const auto& a : argv) cargv.push_back(const_cast<char*>(a.c_str()));
   cargv.push_back(nullptr);
@@ -65,6 +79,17 @@ ProcessRun run_process(const std::vector<std::string>& argv) {
   r.cpu_s = ru.ru_utime.tv_sec + ru.ru_stime.tv_sec + 1e-6 * (ru.ru_utime.tv_usec + ru.ru_stime.tv_usec);
   r.peak_mb = ru.ru_maxrss / 1024.0;
   r.rc = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+  if (gnu_time && r.rc == 0) {
+    char buf[256] = {0};
+    const ssize_t n = pread(res_fd, buf, sizeof(buf) - 1, 0);
+    double user = 0, sys = 0, kb = 0;
+    if (n > 0 && std::sscanf(buf, "%lf %lf %lf", &user, &sys, &kb) == 3) {
+      r.cpu_s = user + sys;
+      r.peak_mb = kb / 1024.0;
+    }
+  }
+  close(res_fd);
+  unlink(res_path);
   if (r.rc != 0) {
     std::string text;
     char buf[4096];
@@ -247,9 +272,11 @@ int bench_startup(const Args& args) {
   if (python.empty()) notes.push_back("Python rows skipped: no --python given");
 
   std::printf("%s\n", machine_line().c_str());
+  bool via_time = false;
+  run_process({"/bin/true"}, &via_time);
   std::printf("%d runs per command (sequence: %d), medians; wall time from outside the process, peak RSS and CPU "
-              "time from wait4\n",
-              reps, seq_reps);
+              "time %s\n",
+              reps, seq_reps, via_time ? "from GNU time (/usr/bin/time)" : "from wait4 (includes this process's resident set: install GNU time)");
   for (const auto& n : notes) std::printf("%s\n", n.c_str());
   t.print();
   return 0;

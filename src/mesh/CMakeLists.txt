@@ -9,7 +9,8 @@ target_sources(spa_core PRIVATE
   open3d_loader.cpp
 )
 # Last place the loader looks for libspa_open3d.so: this build's folder (tests run from sub-folders).
-set_source_files_properties(open3d_loader.cpp PROPERTIES COMPILE_DEFINITIONS SPA_PLUGIN_BUILD_DIR="${CMAKE_BINARY_DIR}")
+set_source_files_properties(open3d_loader.cpp DIRECTORY ${PROJECT_SOURCE_DIR}/src
+                            PROPERTIES COMPILE_DEFINITIONS SPA_PLUGIN_BUILD_DIR="${CMAKE_BINARY_DIR}")
 # FFTW (single precision, threaded) for the spectral Poisson solver; Debian's libfftw3-dev ships
 # pkg-config files only (docs/KERNELS.md).
 find_package(PkgConfig REQUIRED)
