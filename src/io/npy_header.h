@@ -5,6 +5,8 @@
 #include <string>
 #include <vector>
 
+#include "spa/io/npy.h"
+
 namespace spa::io {
 
 struct NpyHeader {
@@ -29,5 +31,9 @@ std::string npy_shape_str(const std::vector<int64_t>& shape);
 // non-zero ones times item_size fits int64, as numpy requires ("array is too big"); a zero
 // dimension does not excuse the others (fuzz/regressions/npy/zero-dim-overflow.npy).
 void check_npy_shape(const std::vector<int64_t>& shape, size_t item_size, const std::string& name);
+
+// parse_npy, taking over `bytes`: the header is cut off in place and the buffer becomes the
+// array's data, so a large member is not copied (npz.cpp; issue #23).
+NpyArray parse_npy_owned(std::vector<uint8_t>&& bytes, const std::string& name);
 
 }  // namespace spa::io
