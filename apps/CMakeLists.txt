@@ -32,9 +32,20 @@ add_custom_command(OUTPUT ${SPA_HELP_INC}
   COMMAND ${CMAKE_COMMAND} -E env OMP_NUM_THREADS=1 $<TARGET_FILE:spa-cli> --dump-help ${SPA_HELP_INC}
   DEPENDS spa-cli
   COMMENT "Capturing every verb's --help from spa-cli for the spa front")
-add_executable(spa front.cpp ${SPA_HELP_INC})
+# The io readers the front checks inputs with (no LibTorch: the same sources the fuzzers build).
+add_library(spa_front_io STATIC
+  ${PROJECT_SOURCE_DIR}/src/core/error.cpp
+  ${PROJECT_SOURCE_DIR}/src/core/fs.cpp
+  ${PROJECT_SOURCE_DIR}/src/core/log.cpp
+  ${PROJECT_SOURCE_DIR}/src/io/read_budget.cpp
+  ${PROJECT_SOURCE_DIR}/src/io/npy.cpp
+  ${PROJECT_SOURCE_DIR}/src/io/pickle.cpp)
+target_include_directories(spa_front_io PUBLIC ${PROJECT_SOURCE_DIR}/include PRIVATE ${PROJECT_SOURCE_DIR}/src/io)
+target_compile_definitions(spa_front_io PUBLIC SPA_VERSION="${PROJECT_VERSION}" SPA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_link_libraries(spa_front_io PUBLIC Eigen3::Eigen fmt::fmt spdlog::spdlog)
+add_executable(spa front.cpp params_precheck.cpp ${SPA_HELP_INC})
+target_link_libraries(spa PRIVATE spa_front_io)
 target_include_directories(spa PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
-target_compile_definitions(spa PRIVATE SPA_VERSION="${PROJECT_VERSION}")
 target_compile_options(spa PRIVATE -Wall -Wextra)
 set_target_properties(spa PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 # Building `spa` builds what it runs: spa-cli, and the Open3D plugin when enabled.

@@ -69,6 +69,11 @@ int verb_pose(const Args& args) {
   if (auto rc = parse_args(app, args)) return *rc;
   apply_common_options(common);
 
+  // A single params file is read (and a bad one rejected, within its parser budget) before the
+  // body model, which costs seconds to load.
+  const bool sequence = pipeline::is_motion_sequence(params_path);
+  body::ParamArrays single;
+  if (!sequence) single = body::read_param_arrays(params_path);
   const auto model = body::SmplxModel::load(model_path);
   body::SmplxForwardOptions fo;
   fo.pose_correctives = !no_correctives;
@@ -86,10 +91,10 @@ int verb_pose(const Args& args) {
     }
   }
 
-  if (!pipeline::is_motion_sequence(params_path)) {
+  if (!sequence) {
     SPA_CHECK(frames.empty(), "--frames needs a sequence (an AMASS .npz or a folder), got the params file {}",
               params_path.string());
-    const auto posed = model.forward(body::load_params(params_path, model), fo);
+    const auto posed = model.forward(body::params_from_arrays(single, params_path.string(), model), fo);
     const Mesh mesh = posed_mesh(posed, 0, faces, labels, colors);
     io::write_mesh(out, mesh);
     if (!joints_out.empty()) io::write_ply(joints_out, posed_joints(posed, 0));

@@ -145,7 +145,7 @@ SmplxParams params_from_arrays(const ParamArrays& arrays, const std::string& sou
   return p;
 }
 
-SmplxParams load_params(const fs::path& path, const SmplxModel& model) {
+ParamArrays read_param_arrays(const fs::path& path) {
   const std::string source = path.string();
   std::string ext = path.extension().string();
   for (auto& c : ext) c = static_cast<char>(std::tolower(c));
@@ -170,7 +170,11 @@ SmplxParams load_params(const fs::path& path, const SmplxModel& model) {
   } else {
     SPA_THROW("{}: unknown parameter file type '{}'; expected .json, .pkl or .npz", source, ext);
   }
-  return params_from_arrays(arrays, source, model);
+  return arrays;
+}
+
+SmplxParams load_params(const fs::path& path, const SmplxModel& model) {
+  return params_from_arrays(read_param_arrays(path), path.string(), model);
 }
 
 namespace {

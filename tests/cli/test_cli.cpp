@@ -226,3 +226,14 @@ TEST(CliFront, Open3dMesherWithoutThePluginIsAClearError) {
   }
   unsetenv("SPA_OPEN3D_PLUGIN");
 }
+
+// Issue #22's 201-byte pickle, through the verb a user runs: rejected by the parser before any
+// body model is read (the model path does not even exist), with an error naming the file.
+TEST(CliFront, PoseRejectsABadParamsFileBeforeLoadingTheModel) {
+  const std::string bad = std::string(SPA_SOURCE_DIR) + "/fuzz/regressions/pickle/issue22-frame-dup-build.pkl";
+  std::string out;
+  EXPECT_EQ(shell(kFront + " pose --model /nonexistent/model.npz --params " + bad + " --out /tmp/spa_never.ply 2>&1", &out), 1);
+  EXPECT_NE(out.find("issue22-frame-dup-build.pkl"), std::string::npos) << out;
+  EXPECT_NE(out.find("FRAME"), std::string::npos) << out;
+  EXPECT_EQ(out.find("model.npz"), std::string::npos) << "the model should not have been opened: " << out;
+}

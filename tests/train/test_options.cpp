@@ -20,6 +20,11 @@ TEST(TrainOptions, PresetsResolveAndUnknownKeysAreErrors) {
   EXPECT_EQ(TrainOptions::preset_options("cpu").emd.at("method"), "auction");
   EXPECT_EQ(TrainOptions::preset_options("paper").emd.at("method"), "msn");
   EXPECT_EQ(TrainOptions::preset_options("demo").emd.at("method"), "msn");
+  // Part-aware point budget: demo samples hands 4x denser; cpu and paper keep uniform sampling.
+  EXPECT_EQ(TrainOptions::preset_options("demo").hand_density, 4.0);
+  EXPECT_EQ(TrainOptions::preset_options("cpu").hand_density, 1.0);
+  EXPECT_EQ(TrainOptions::preset_options("paper").hand_density, 1.0);
+  EXPECT_THROW(TrainOptions::resolve("tiny", Json{{"hand_density", "dense"}}, "test"), Error);
   // A config patches the preset's solver settings rather than replacing them.
   const auto msn = TrainOptions::resolve("cpu", Json{{"emd", {{"method", "msn"}}}}, "test");
   EXPECT_EQ(msn.emd.at("method"), "msn");

@@ -24,6 +24,9 @@ using ParamArrays = std::map<std::string, ParamArray>;
 // NaN/inf are errors naming the file and key. betas / expression may be narrower than the
 // model's components (missing ones: model.num_betas() / num_expression() zeros).
 SmplxParams load_params(const fs::path& path, const SmplxModel& model);
+// The file-reading half of load_params: the known keys' arrays, no model needed (so a bad file
+// is rejected before a body model is loaded).
+ParamArrays read_param_arrays(const fs::path& path);
 // The conversion behind load_params, for values already in memory (source names them in errors).
 SmplxParams params_from_arrays(const ParamArrays& arrays, const std::string& source, const SmplxModel& model);
 
