@@ -149,9 +149,9 @@ TrainOptions TrainOptions::preset_options(const std::string& name) {
     o.appearance_steps = 150;
     o.appearance_points = 4096;
     o.checkpoint_every = 100;
-    // Hands sampled 4x denser (avatar points and scan samples): on alice's test frames hands CD
-    // 6.22 -> 1.96 mm and whole-body CD 1.88 -> 1.71 mm (BENCHMARKS "Hands: part-aware point
-    // budget"). Not yet measured at the cpu preset, which keeps the paper's uniform sampling.
+    // Hands sampled 4x denser (avatar points and scan samples): hands CD 6.22 -> 1.96 mm on alice
+    // and 4.79 -> 1.63 on the minimal subject, whole body better on both (BENCHMARKS "Hands:
+    // part-aware point budget"). Not yet measured at the cpu preset, which keeps uniform sampling.
     o.hand_density = 4;
   } else if (name == "tiny") {
     // Seconds, for tests: small networks, few points, few steps.
