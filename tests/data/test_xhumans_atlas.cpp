@@ -206,3 +206,18 @@ TEST(XHumansAtlas, LoaderNamesTheConventionThatMatches) {
 
 }  // namespace
 }  // namespace spa::data
+
+namespace spa::data {
+namespace {
+
+// Frame ids as the data sets write them: X-Humans' 5 digits (mesh-f00012.pkl), and the 6-digit,
+// 0-based ids of X-Avatar's GRAB conversion (preprocess_GRAB.py: str(i).zfill(6)).
+TEST(XHumansFrameIds, DigitsOfAnyWidthAfterMeshF) {
+  EXPECT_EQ(xhumans_frame_id("take/meshes_pkl/mesh-f00012.pkl"), "00012");
+  EXPECT_EQ(xhumans_frame_id("SMPLX/mesh-f00012_smplx.pkl"), "00012");
+  EXPECT_EQ(xhumans_frame_id("SMPLX/mesh-f000000_smplx.ply"), "000000");
+  EXPECT_EQ(xhumans_frame_id("atlas-f00012.pkl"), "");
+}
+
+}  // namespace
+}  // namespace spa::data
