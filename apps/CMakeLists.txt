@@ -1,6 +1,13 @@
+# What the verbs and the benchmarks share (common options, argument parsing): both link it, so
+# that bench never needs the CLI (no cycle between spa_cli and spa_bench).
+add_library(spa_cli_util STATIC cli/cli_util.cpp)
+target_link_libraries(spa_cli_util PUBLIC spa_core)
+if(SPA_USE_PCH)
+  target_precompile_headers(spa_cli_util REUSE_FROM spa_core)
+endif()
+
 # The CLI: verbs live in a library so tests can call run_cli(); main.cpp only converts argv.
 add_library(spa_cli STATIC
-  cli/cli_util.cpp
   cli/run_cli.cpp
   cli/verb_animate.cpp
   cli/verb_bench.cpp
@@ -14,7 +21,7 @@ add_library(spa_cli STATIC
   cli/verb_render.cpp
   cli/verb_train.cpp
 )
-target_link_libraries(spa_cli PUBLIC spa_core spa_bench)
+target_link_libraries(spa_cli PUBLIC spa_core spa_cli_util spa_bench)
 if(SPA_USE_PCH)
   target_precompile_headers(spa_cli REUSE_FROM spa_core)
 endif()
@@ -32,17 +39,13 @@ add_custom_command(OUTPUT ${SPA_HELP_INC}
   COMMAND ${CMAKE_COMMAND} -E env OMP_NUM_THREADS=1 $<TARGET_FILE:spa-cli> --dump-help ${SPA_HELP_INC}
   DEPENDS spa-cli
   COMMENT "Capturing every verb's --help from spa-cli for the spa front")
-# The io readers the front checks inputs with (no LibTorch: the same sources the fuzzers build).
-add_library(spa_front_io STATIC
-  ${PROJECT_SOURCE_DIR}/src/core/error.cpp
-  ${PROJECT_SOURCE_DIR}/src/core/fs.cpp
-  ${PROJECT_SOURCE_DIR}/src/core/log.cpp
-  ${PROJECT_SOURCE_DIR}/src/io/read_budget.cpp
-  ${PROJECT_SOURCE_DIR}/src/io/npy.cpp
-  ${PROJECT_SOURCE_DIR}/src/io/pickle.cpp)
-target_include_directories(spa_front_io PUBLIC ${PROJECT_SOURCE_DIR}/include PRIVATE ${PROJECT_SOURCE_DIR}/src/io)
+# The io readers the front checks inputs with (no LibTorch: the same list the fuzzers build).
+set(SPA_ROOT ${PROJECT_SOURCE_DIR})
+include(${PROJECT_SOURCE_DIR}/src/io/torch_free_sources.cmake)
+add_library(spa_front_io STATIC ${SPA_TORCH_FREE_IO_SOURCES})
+target_include_directories(spa_front_io PUBLIC ${SPA_TORCH_FREE_IO_INCLUDES})
 target_compile_definitions(spa_front_io PUBLIC SPA_VERSION="${PROJECT_VERSION}" SPA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-target_link_libraries(spa_front_io PUBLIC Eigen3::Eigen fmt::fmt spdlog::spdlog)
+target_link_libraries(spa_front_io PUBLIC Eigen3::Eigen ZLIB::ZLIB fmt::fmt spdlog::spdlog)
 add_executable(spa front.cpp params_precheck.cpp ${SPA_HELP_INC})
 target_link_libraries(spa PRIVATE spa_front_io)
 target_include_directories(spa PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)

@@ -10,7 +10,7 @@ add_library(spa_bench STATIC
   bench_startup.cpp
 )
 target_include_directories(spa_bench PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(spa_bench PUBLIC spa_core)
+target_link_libraries(spa_bench PUBLIC spa_core spa_cli_util)
 if(SPA_USE_PCH)
   target_precompile_headers(spa_bench REUSE_FROM spa_core)
 endif()

@@ -16,7 +16,7 @@
 #include "spa/core/log.h"
 #include "spa/io/npy_torch.h"
 #include "spa/io/npz.h"
-#include "spa/body/synthetic_model.h"
+#include "spa/synth/synthetic_model.h"
 
 namespace spa::bench {
 
@@ -58,7 +58,7 @@ int bench_body(const Args& args) {
   std::string model_desc = model_path;
   if (model_path.empty()) {
     model_path = (tmp / "synthetic_model.npz").string();
-    io::write_npz(model_path, body::make_synthetic_model({}));
+    io::write_npz(model_path, synth::make_synthetic_model({}));
     model_desc = "synthetic (spa make-body-model, seed 0, v1.1)";
   }
   const auto model = body::SmplxModel::load(model_path);

@@ -9,14 +9,14 @@
 #include "bench_suites.h"
 #include "bench_util.h"
 #include "spa/body/smplx_model.h"
-#include "spa/body/synthetic_model.h"
+#include "spa/synth/synthetic_model.h"
 #include "spa/cli/cli_util.h"
 #include "spa/core/fs.h"
 #include "spa/core/log.h"
 #include "spa/data/prefetch.h"
 #include "spa/data/regions.h"
-#include "spa/data/sampling.h"
-#include "spa/data/synthetic_subject.h"
+#include "spa/geometry/surface_sampling.h"
+#include "spa/synth/synthetic_subject.h"
 #include "spa/data/xhumans.h"
 #include "spa/io/npz.h"
 #include "spa/mesh/open3d_plugin.h"
@@ -41,16 +41,16 @@ int bench_data(const Args& args) {
 
   body::SmplxModel model;
   if (model_path.empty()) {
-    model = body::SmplxModel::from_npz(body::make_synthetic_model({}), "synthetic(seed 0)");
+    model = body::SmplxModel::from_npz(synth::make_synthetic_model({}), "synthetic(seed 0)");
     model_path = "synthetic(seed 0)";
   } else {
     model = body::SmplxModel::load(model_path);
   }
   const fs::path root = fs::path(work) / "subject";
   fs::remove_all(root);
-  data::SubjectOptions so;
+  synth::SubjectOptions so;
   so.train_takes = 1, so.test_takes = 0, so.frames = 1, so.faces = faces, so.formats = "pkl,ply,obj";
-  const double make_s = time_it([&] { data::make_subject(model, model_path, root, so); }, 1, false).median_s;
+  const double make_s = time_it([&] { synth::make_subject(model, model_path, root, so); }, 1, false).median_s;
   const data::XHumansSubject pkl = data::open_xhumans(root, {"pkl"}), ply = data::open_xhumans(root, {"ply"}),
                              obj = data::open_xhumans(root, {"obj"});
   data::ScanFrame frame;
@@ -68,13 +68,13 @@ int bench_data(const Args& args) {
   const mesh::Open3dApi& o3d_api = mesh::open3d_api();
   std::unique_ptr<void, void (*)(void*)> o3d(
       o3d_api.mesh_create(scan_ply.vertices, scan_ply.colors, scan_ply.normals, scan_ply.faces), o3d_api.mesh_free);
-  const Timing ours_u = time_it([&] { data::sample_surface(scan_ply, points, 1); }, reps);
-  const Timing ours_tex = time_it([&] { data::sample_surface(frame.scan, points, 1); }, reps);
+  const Timing ours_u = time_it([&] { geometry::sample_surface(scan_ply, points, 1); }, reps);
+  const Timing ours_tex = time_it([&] { geometry::sample_surface(frame.scan, points, 1); }, reps);
   const Timing o3d_u = time_it([&] { o3d_api.sample_uniform(o3d.get(), points); }, reps);
-  const Timing ours_e = time_it([&] { data::sample_surface_even(scan_ply, points, 1); }, std::max(1, reps / 2));
+  const Timing ours_e = time_it([&] { geometry::sample_surface_even(scan_ply, points, 1); }, std::max(1, reps / 2));
   const Timing o3d_e = time_it([&] { o3d_api.sample_poisson_disk(o3d.get(), points); },
                                std::max(1, reps / 2));
-  const data::SurfaceSamples s = data::sample_surface(scan_ply, points, 1);
+  const geometry::SurfaceSamples s = geometry::sample_surface(scan_ply, points, 1);
   const std::vector<int> table = data::smplx_vertex_regions(model);
   torch::Tensor posed_t;
   {

@@ -14,10 +14,10 @@
 #include "spa/cli/cli_util.h"
 #include "spa/core/log.h"
 #include "spa/core/stopwatch.h"
-#include "spa/data/sampling.h"
+#include "spa/geometry/surface_sampling.h"
 #include "spa/data/xhumans.h"
 #include "spa/io/mesh_io.h"
-#include "spa/mesh/analytic_shapes.h"
+#include "spa/synth/analytic_shapes.h"
 #include "spa/mesh/mesh_checks.h"
 #include "spa/mesh/mesher.h"
 #include "spa/pipeline/composite_avatar.h"
@@ -45,7 +45,7 @@ void run_case(const Case& c, const std::vector<Run>& runs, int64_t metric_sample
     double seconds;
     mesh::MesherStats stats;
     Mesh m;
-    mesh::SurfaceDistance d;
+    geometry::SurfaceDistance d;
     mesh::TopologyReport topo;
   };
   std::vector<Row> rows;
@@ -59,7 +59,7 @@ void run_case(const Case& c, const std::vector<Run>& runs, int64_t metric_sample
     }
     std::sort(times.begin(), times.end());
     row.seconds = times[times.size() / 2];
-    row.d = mesh::compare_surfaces(row.m, c.gt, metric_samples);
+    row.d = geometry::compare_surfaces(row.m, c.gt, metric_samples);
     row.topo = mesh::check_topology(row.m);
     rows.push_back(std::move(row));
   }
@@ -179,8 +179,8 @@ int bench_mesh(const Args& args) {
   {
     Case c;
     c.name = "mannequin (synthetic human, fingers 1.5 cm thick 5 mm apart; gt = its 2 mm marching-cubes mesh)";
-    c.gt = mesh::mesh_analytic_shape(mesh::make_analytic_shape("mannequin"), 0.002);
-    mesh::sample_mesh_surface(c.gt, n, 11, &c.points, &c.normals);
+    c.gt = synth::mesh_analytic_shape(synth::make_analytic_shape("mannequin"), 0.002);
+    synth::sample_mesh_surface(c.gt, n, 11, &c.points, &c.normals);
     cases.push_back(std::move(c));
   }
   if (!subject_dir.empty()) {
@@ -197,7 +197,7 @@ int bench_mesh(const Args& args) {
     Case scan;
     scan.name = fmt::format("test scan {}/{} of {} ({} faces): {} area-weighted samples with the scan's normals",
                             ref.take, ref.frame_id, subject_dir, f.scan.num_faces(), n);
-    const auto samples = data::sample_surface(f.scan, n, 11);
+    const auto samples = geometry::sample_surface(f.scan, n, 11);
     scan.points = samples.points;
     scan.normals = samples.normals;
     scan.gt = gt;

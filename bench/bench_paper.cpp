@@ -7,14 +7,17 @@
 #include "bench_suites.h"
 #include "bench_util.h"
 #include "spa/body/smplx_model.h"
-#include "spa/cli/cli.h"
 #include "spa/cli/cli_util.h"
 #include "spa/core/error.h"
 #include "spa/core/json.h"
 #include "spa/core/log.h"
 #include "spa/core/progress.h"
+#include "spa/io/npz.h"
 #include "spa/pipeline/evaluate.h"
+#include "spa/synth/synthetic_model.h"
+#include "spa/synth/synthetic_subject.h"
 #include "spa/train/train_options.h"
+#include "spa/train/trainer.h"
 
 namespace spa::bench {
 namespace {
@@ -59,14 +62,6 @@ Row summarise(const std::vector<pipeline::EvalRow>& rows, const std::string& met
   return out;
 }
 
-void run_or_throw(const std::vector<std::string>& args) {
-  std::string line;
-  for (const auto& a : args) line += " " + a;
-  log::info("bench paper: spa{}", line);
-  const int rc = cli::run_cli(args);
-  SPA_CHECK(rc == 0, "bench paper: 'spa{}' failed with exit code {}", line, rc);
-}
-
 }  // namespace
 
 int bench_paper(const Args& args) {
@@ -94,12 +89,19 @@ int bench_paper(const Args& args) {
   ensure_writable_dir(out);
 
   const std::string o = out.string(), model = o + "/model.npz";
-  if (!fs::exists(model)) run_or_throw({"make-body-model", "--out", model, "--seed", "0"});
+  if (!fs::exists(model)) {  // what `spa make-body-model --out MODEL --seed 0` writes
+    log::info("bench paper: synthetic body model -> {}", model);
+    synth::SyntheticModelOptions mo;
+    mo.seed = 0;
+    io::write_npz(model, synth::make_synthetic_model(mo));
+  }
   struct Subject {
-    std::string name, preset, seed, paper_table;
+    std::string name, preset;
+    uint64_t seed;
+    std::string paper_table;
   };
-  const std::vector<Subject> subjects = {{"clothed", "clothed", "1", "X-Humans (Table 2)"},
-                                         {"minimal", "minimal", "3", "GRAB (Table 1)"}};
+  const std::vector<Subject> subjects = {{"clothed", "clothed", 1, "X-Humans (Table 2)"},
+                                         {"minimal", "minimal", 3, "GRAB (Table 1)"}};
   const bool mixed = ablation_preset != preset;
   const auto label = [&](const std::string& name, const std::string& p) { return mixed ? name + " (" + p + ")" : name; };
   std::vector<Variant> variants = {{label("ours", preset), Json::object(), "ours", preset, true}};
@@ -118,33 +120,39 @@ int bench_paper(const Args& args) {
     else
       variants.push_back({label("EMD by our auction", ap), Json{{"emd", {{"method", "auction"}}}}, "ablation5", ap});
   }
-  std::vector<std::string> quick_subject_args;
-  if (quick)
-    quick_subject_args = {"--train-takes", "1", "--test-takes", "1", "--frames", "3", "--test-frames", "2", "--faces", "8000"};
 
   const auto body_model = body::SmplxModel::load(model);
   std::vector<Row> rows;
   for (const auto& s : subjects) {
     const std::string subj = o + "/subjects/" + s.name;
     if (!fs::exists(subj + "/gender.txt")) {
-      std::vector<std::string> a = {"make-subject", "--model", model, "--out", subj, "--preset", s.preset, "--seed", s.seed};
-      a.insert(a.end(), quick_subject_args.begin(), quick_subject_args.end());
-      run_or_throw(a);
+      synth::SubjectOptions so;
+      so.preset = s.preset;
+      so.seed = s.seed;
+      if (quick) so.train_takes = 1, so.test_takes = 1, so.frames = 3, so.test_frames = 2, so.faces = 8000;
+      log::info("bench paper: subject '{}' (preset {}, seed {}) -> {}", s.name, s.preset, s.seed, subj);
+      synth::make_subject(body_model, model, subj, so);
     }
     const auto subject = data::open_xhumans(subj);
     for (size_t v = 0; v < variants.size(); ++v) {
       const std::string& tag = variants[v].tag;
       const std::string& vp = variants[v].preset;
       const std::string av = o + "/avatars/" + s.name + "_" + vp + "_" + tag;
-      if (!fs::exists(av + "/avatar.json")) {
-        std::vector<std::string> a = {"train", "--model", model, "--subject", subj, "--out", av, "--preset", vp};
+      if (!fs::exists(av + "/avatar.json")) {  // what `spa train --preset VP [--config CFG]` does
+        std::string what = "config";
         if (!variants[v].config.empty()) {
-          const std::string cfg = o + "/configs/" + tag + ".json";
-          write_json_file(cfg, variants[v].config);
-          a.insert(a.end(), {"--config", cfg});
+          what = o + "/configs/" + tag + ".json";
+          write_json_file(what, variants[v].config);  // the variant's patch, kept for the record
         }
-        if (common.threads > 0) a.insert(a.end(), {"--threads", std::to_string(common.threads)});
-        run_or_throw(a);
+        const auto options = train::TrainOptions::resolve(vp, variants[v].config, what);
+        train::TrainRequest req;
+        req.subject = subj;
+        req.out = av;
+        req.model_path = model;
+        log::info("bench paper: training preset '{}' (seed {}) on {} -> {}", options.preset, options.seed, subj, av);
+        const auto result = train::train_avatar(body_model, req, options);
+        SPA_CHECK(result.completed, "bench paper: training {} stopped after {} of {} steps", av, result.steps_done,
+                  result.steps_total);
       }
       const auto avatar = pipeline::load_avatar_any(av);
       pipeline::EvalOptions eo;

@@ -25,20 +25,9 @@ if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
 endif()
 
 set(SPA_FUZZ_FLAGS -fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
-add_library(spa_io_fuzz STATIC
-  ${SPA_ROOT}/src/core/error.cpp
-  ${SPA_ROOT}/src/core/fs.cpp
-  ${SPA_ROOT}/src/core/log.cpp
-  ${SPA_ROOT}/src/core/mesh.cpp
-  ${SPA_ROOT}/src/io/read_budget.cpp
-  ${SPA_ROOT}/src/io/npy.cpp
-  ${SPA_ROOT}/src/io/npz.cpp
-  ${SPA_ROOT}/src/io/pickle.cpp
-  ${SPA_ROOT}/src/io/ply.cpp
-  ${SPA_ROOT}/src/io/obj.cpp
-  ${SPA_ROOT}/src/io/image_io.cpp
-  ${SPA_ROOT}/src/io/mesh_io.cpp)
-target_include_directories(spa_io_fuzz PUBLIC ${SPA_ROOT}/include ${SPA_ROOT}/src/io ${STB_INCLUDE_DIR})
+include(${SPA_ROOT}/src/io/torch_free_sources.cmake)
+add_library(spa_io_fuzz STATIC ${SPA_TORCH_FREE_IO_SOURCES})
+target_include_directories(spa_io_fuzz PUBLIC ${SPA_TORCH_FREE_IO_INCLUDES})
 target_compile_options(spa_io_fuzz PUBLIC ${SPA_FUZZ_FLAGS})
 target_link_libraries(spa_io_fuzz PUBLIC Eigen3::Eigen ZLIB::ZLIB fmt::fmt spdlog::spdlog)
 target_link_options(spa_io_fuzz PUBLIC -fsanitize=address,undefined)

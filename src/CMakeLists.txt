@@ -17,8 +17,8 @@ if(SPA_USE_PCH)
   target_precompile_headers(spa_core PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/pch.h)
 endif()
 
-# Areas in data-flow order (docs/ARCHITECTURE.md).
-foreach(area core io body data geometry losses nn mesh avatar train eval render export pipeline)
+# Areas in layer order (docs/ARCHITECTURE.md; tests/layers_check.py enforces it).
+foreach(area core io geometry losses nn body data mesh avatar train eval render export pipeline synth)
   add_subdirectory(${area})
 endforeach()
 if(SPA_WITH_OPEN3D)

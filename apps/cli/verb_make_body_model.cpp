@@ -1,9 +1,9 @@
 // spa make-body-model --out FILE.npz [--seed N] [--layout v1.1|v1.0] [--vertices N]
-// Writes the synthetic SMPL-X-format body model (spa/body/synthetic_model.h, docs/SMPLX.md).
+// Writes the synthetic SMPL-X-format body model (spa/synth/synthetic_model.h, docs/SMPLX.md).
 #include <chrono>
 #include <cstdio>
 
-#include "spa/body/synthetic_model.h"
+#include "spa/synth/synthetic_model.h"
 #include "spa/cli/cli_util.h"
 #include "spa/cli/verbs.h"
 #include "spa/core/fs.h"
@@ -18,7 +18,7 @@ int verb_make_body_model(const Args& args) {
                "correctives, hand PCA, landmarks)",
                "spa make-body-model"};
   std::string out;
-  body::SyntheticModelOptions options;
+  synth::SyntheticModelOptions options;
   bool stored = false;
   app.add_option("--out", out, "output .npz file")->required();
   app.add_option("--seed", options.seed, "seed of the random shape/expression fields and hand PCA")
@@ -36,8 +36,8 @@ int verb_make_body_model(const Args& args) {
   apply_common_options(common);
   ensure_writable_dir(fs::absolute(fs::path(out)).parent_path());
   auto t0 = std::chrono::steady_clock::now();
-  body::SyntheticBody b = body::build_synthetic_body(options);
-  io::write_npz(out, body::to_npz(b), !stored);
+  synth::SyntheticBody b = synth::build_synthetic_body(options);
+  io::write_npz(out, synth::to_npz(b), !stored);
   double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (!log::quiet())
     std::printf("%s: synthetic SMPL-X model %s, V=%lld F=%lld, %d shape + %d expression components, seed %llu (%.1f s)\n",

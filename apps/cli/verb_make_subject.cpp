@@ -2,7 +2,7 @@
 #include "spa/body/smplx_model.h"
 #include "spa/cli/cli_util.h"
 #include "spa/cli/verbs.h"
-#include "spa/data/synthetic_subject.h"
+#include "spa/synth/synthetic_subject.h"
 
 namespace spa::cli {
 
@@ -11,7 +11,7 @@ int verb_make_subject(const Args& args) {
                "train/ and test/ takes with meshes_pkl, meshes_ply, SMPLX fits; gt/ ground truth)",
                "spa make-subject"};
   std::string model_path, out;
-  data::SubjectOptions o;
+  synth::SubjectOptions o;
   CommonOptions common;
   app.add_option("--model", model_path, "SMPL-X model file (.npz or .pkl), e.g. from spa make-body-model")->required();
   app.add_option("--out", out, "output subject folder")->required();
@@ -36,7 +36,7 @@ int verb_make_subject(const Args& args) {
   if (auto rc = parse_args(app, args)) return *rc;
   apply_common_options(common);
   const body::SmplxModel model = body::SmplxModel::load(model_path);
-  data::make_subject(model, model_path, out, o);
+  synth::make_subject(model, model_path, out, o);
   return 0;
 }
 

@@ -11,7 +11,6 @@
 #include "spa/io/image_io.h"
 #include "spa/io/mesh_io.h"
 #include "spa/pipeline/animate.h"
-#include "spa/pipeline/motion_source.h"
 #include "spa/render/renderer.h"
 
 namespace spa::cli {
@@ -30,43 +29,6 @@ void parse_size(const std::string& s, int* w, int* h) {
   }
   SPA_CHECK(*w > 0 && *h > 0, "--size: width and height must be positive, got '{}'", s);
 }
-// The avatar's template pose (the frame it was trained from, translation removed): what
-// `render --avatar` shows without --motion.
-body::SmplxParams template_params(const pipeline::CompositeAvatar& avatar, const body::SmplxModel& model) {
-  const auto& a = *avatar.components.front().geometry;
-  auto p = body::SmplxParams::zeros(1, model.num_betas(), model.num_expression());
-  p.betas = a.mean_betas.to(torch::kCPU, torch::kFloat32).reshape({1, -1});
-  if (a.template_body_pose.defined()) p.body_pose = a.template_body_pose.to(torch::kCPU, torch::kFloat32).reshape({1, 63});
-  if (a.template_expression.defined())
-    p.expression = a.template_expression.to(torch::kCPU, torch::kFloat32).reshape({1, -1});
-  return p;
-}
-
-// A posed avatar as a mesh (vertex colours; --color labels: its posed points by part).
-Mesh posed_avatar_mesh(const fs::path& avatar_dir, const fs::path& model_path, const std::string& motion, int frame,
-                       const std::string& color) {
-  const auto avatar = pipeline::load_avatar_any(avatar_dir);
-  const auto model = avatar.load_body_model(model_path);
-  body::SmplxParams params;
-  if (motion.empty()) {
-    params = template_params(avatar, model);
-  } else {
-    const auto frames = pipeline::load_motion(motion, model);
-    SPA_CHECK(frame >= 0 && frame < static_cast<int>(frames.size()), "--frame {} is out of range: {} has {} frames",
-              frame, motion, frames.size());
-    params = frames[static_cast<size_t>(frame)].params;
-  }
-  if (color == "labels") {
-    const auto posed = pipeline::pose_composite(avatar, model, params);
-    Mesh m;
-    m.vertices = posed.points;
-    m.normals = posed.normals;
-    m.labels = posed.labels;
-    return m;
-  }
-  return pipeline::animate_frame(avatar, model, params, {});
-}
-
 }  // namespace
 
 int verb_render(const Args& args) {
@@ -120,7 +82,8 @@ int verb_render(const Args& args) {
   const bool from_avatar = !avatar_dir.empty();
   const bool as_points = !points_path.empty() || (from_avatar && ro.color == "labels");
   const std::string input = from_avatar ? avatar_dir : !points_path.empty() ? points_path : mesh_path;
-  Mesh mesh = from_avatar ? posed_avatar_mesh(avatar_dir, model_path, motion, frame, ro.color) : io::read_mesh(input);
+  Mesh mesh = from_avatar ? pipeline::posed_avatar_mesh(avatar_dir, model_path, motion, frame, ro.color == "labels")
+                          : io::read_mesh(input);
   if (as_points) mesh.faces.resize(0, 3);
   SPA_CHECK(as_points || mesh.num_faces() > 0, "{}: the mesh has no faces; render it with --points {}", input, input);
   auto draw = [&](const Mesh& m, const render::RenderOptions& o) {

@@ -5,21 +5,17 @@
 #include <random>
 
 #include "spa/avatar/shape_str.h"
+#include "spa/body/parts.h"
 #include "spa/core/error.h"
+#include "spa/core/torch_eigen.h"
+#include "spa/data/regions.h"
 
 namespace spa::avatar {
 
 std::vector<int> face_parts(const body::SmplxModel& model) {
   const auto& vp = model.vertex_parts();
-  const auto faces = model.faces().to(torch::kCPU, torch::kInt64).contiguous();
-  const int64_t F = faces.size(0);
-  const auto* f = faces.data_ptr<int64_t>();
-  std::vector<int> out(F);
-  for (int64_t i = 0; i < F; ++i) {
-    const int a = vp[f[3 * i]], b = vp[f[3 * i + 1]], c = vp[f[3 * i + 2]];
-    out[i] = (b == c && b != a) ? b : a;  // a wins unless b and c agree against it
-  }
-  return out;
+  return data::majority_face_labels(to_matx3i(model.faces()), vp.data(), static_cast<int64_t>(vp.size()),
+                                    body::kNumParts, "face_parts");
 }
 
 torch::Tensor place_samples(const torch::Tensor& faces, const torch::Tensor& vertices, const torch::Tensor& face_ids,

@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "point_tree.h"
+#include "spa/geometry/knn.h"
 #include "spa/core/error.h"
 
 namespace spa::data {
@@ -54,7 +54,7 @@ AtlasConventionReport compare_atlas_with_vertex_colors(const Mesh& textured, con
   SPA_CHECK(max_vertices > 0, "compare_atlas_with_vertex_colors: max_vertices = {} must be positive", max_vertices);
   const float diag = (colored.vertices.colwise().maxCoeff() - colored.vertices.colwise().minCoeff()).norm();
   const float tol2 = std::pow(1e-4f * std::max(diag, 1e-6f), 2.0f);
-  detail::PointTree tree(colored.vertices);
+  geometry::KdTree tree(colored.vertices);
   const std::vector<std::pair<Reading, const char*>> readings = {
       {Reading::AsRead, "as read"}, {Reading::Flipped, "flipped top-bottom"},
       {Reading::Mirrored, "mirrored left-right"}, {Reading::Bgr, "BGR"}};
@@ -64,7 +64,7 @@ AtlasConventionReport compare_atlas_with_vertex_colors(const Mesh& textured, con
   for (int64_t i = 0; i < n; ++i) {
     const int64_t v = i * V / n;  // evenly spread over the vertex order
     float d2 = 0;
-    const uint32_t j = tree.nearest(textured.vertices.row(v).data(), &d2);
+    const int64_t j = tree.nearest(textured.vertices.row(v).data(), &d2);
     if (d2 > tol2) continue;
     const Eigen::Vector3f want = colored.colors.row(j).cast<float>().transpose() / 255.0f;
     for (size_t r = 0; r < readings.size(); ++r)

@@ -2,7 +2,7 @@
 
 #include <ATen/Parallel.h>
 
-#include "point_tree.h"
+#include "spa/geometry/knn.h"
 #include "spa/core/error.h"
 
 namespace spa::data {
@@ -13,21 +13,28 @@ const char* region_name(int r) {
   return names[r];
 }
 
-std::vector<float> region_face_weights(const MatX3i& faces, const VecXi& vertex_region,
-                                       const std::array<float, kNumRegions>& weight) {
-  std::vector<float> out(static_cast<size_t>(faces.rows()));
+std::vector<int> majority_face_labels(const MatX3i& faces, const int* vertex_label, int64_t num_vertices,
+                                      int num_labels, const char* who) {
+  std::vector<int> out(static_cast<size_t>(faces.rows()));
   for (Eigen::Index f = 0; f < faces.rows(); ++f) {
     int r[3];
     for (int k = 0; k < 3; ++k) {
       const int v = faces(f, k);
-      SPA_CHECK(v >= 0 && v < vertex_region.size(), "region_face_weights: face {} has vertex {} outside [0, {})", f, v,
-                vertex_region.size());
-      r[k] = vertex_region[v];
-      SPA_CHECK(r[k] >= 0 && r[k] < kNumRegions, "region_face_weights: vertex {} has region {}", v, r[k]);
+      SPA_CHECK(v >= 0 && v < num_vertices, "{}: face {} has vertex {} outside [0, {})", who, f, v, num_vertices);
+      r[k] = vertex_label[v];
+      SPA_CHECK(r[k] >= 0 && r[k] < num_labels, "{}: vertex {} has label {} outside [0, {})", who, v, r[k], num_labels);
     }
-    const int region = (r[1] == r[2] && r[1] != r[0]) ? r[1] : r[0];  // the first wins unless the others agree
-    out[static_cast<size_t>(f)] = weight[static_cast<size_t>(region)];
+    out[static_cast<size_t>(f)] = (r[1] == r[2] && r[1] != r[0]) ? r[1] : r[0];  // the first wins unless the others agree
   }
+  return out;
+}
+
+std::vector<float> region_face_weights(const MatX3i& faces, const VecXi& vertex_region,
+                                       const std::array<float, kNumRegions>& weight) {
+  const std::vector<int> region =
+      majority_face_labels(faces, vertex_region.data(), vertex_region.size(), kNumRegions, "region_face_weights");
+  std::vector<float> out(region.size());
+  for (size_t f = 0; f < region.size(); ++f) out[f] = weight[static_cast<size_t>(region[f])];
   return out;
 }
 
@@ -37,7 +44,7 @@ VecXi region_labels(const MatX3f& points, const MatX3f& posed, const std::vector
             "region_labels: vertex_region has {} entries, expected {} (one per posed SMPL-X vertex)",
             vertex_region.size(), posed.rows());
   SPA_CHECK(posed.allFinite(), "region_labels: posed SMPL-X vertices contain NaN or Inf");
-  detail::PointTree tree(posed);
+  geometry::KdTree tree(posed);
   const int64_t n = points.rows();
   VecXi out(n);
   at::parallel_for(0, n, 2048, [&](int64_t b, int64_t e) {

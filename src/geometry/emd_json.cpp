@@ -4,24 +4,15 @@
 
 namespace spa::geometry {
 
+// The options' JSON keys (core/json.h SPA_JSON_*).
+#define SPA_EMD_FIELDS(X)                                                                       \
+  X(method) X(cost) X(eps_start) X(eps_final) X(eps_factor) X(candidates) X(certificate_slack) \
+  X(list_growth) X(max_bids_per_point) X(keep_happy) X(msn_eps) X(msn_iterations)
+
 EmdOptions emd_options_from_json(const Json& j, EmdOptions o) {
   SPA_CHECK(j.is_object(), "emd options must be a JSON object, got {}", j.dump());
-  check_json_keys(j,
-                  {"method", "cost", "eps_start", "eps_final", "eps_factor", "candidates", "certificate_slack",
-                   "list_growth", "max_bids_per_point", "keep_happy", "msn_eps", "msn_iterations"},
-                  "config 'emd'");
-  o.method = json_get(j, "method", o.method);
-  o.cost = json_get(j, "cost", o.cost);
-  o.eps_start = json_get(j, "eps_start", o.eps_start);
-  o.eps_final = json_get(j, "eps_final", o.eps_final);
-  o.eps_factor = json_get(j, "eps_factor", o.eps_factor);
-  o.candidates = json_get(j, "candidates", o.candidates);
-  o.certificate_slack = json_get(j, "certificate_slack", o.certificate_slack);
-  o.list_growth = json_get(j, "list_growth", o.list_growth);
-  o.max_bids_per_point = json_get(j, "max_bids_per_point", o.max_bids_per_point);
-  o.keep_happy = json_get(j, "keep_happy", o.keep_happy);
-  o.msn_eps = json_get(j, "msn_eps", o.msn_eps);
-  o.msn_iterations = json_get(j, "msn_iterations", o.msn_iterations);
+  check_json_keys(j, SPA_JSON_KEYS(SPA_EMD_FIELDS), "config 'emd'");
+  SPA_JSON_READ(SPA_EMD_FIELDS, j, o, "config 'emd'");
   return o;
 }
 

@@ -1,22 +1,44 @@
 #include "spa/geometry/knn.h"
 
 #include <ATen/Parallel.h>
+#include <nanoflann.hpp>
 
+#include <cstring>
 #include <limits>
 
-#include "nanoflann_tree.h"
 #include "spa/core/error.h"
 
 namespace spa::geometry {
 
+namespace detail {
+
+struct CloudAdaptor {
+  const MatX3f* pts = nullptr;
+  size_t kdtree_get_point_count() const { return static_cast<size_t>(pts->rows()); }
+  float kdtree_get_pt(size_t i, size_t d) const { return (*pts)(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(d)); }
+  template <class BBOX>
+  bool kdtree_get_bbox(BBOX&) const { return false; }
+};
+
+using NanoTree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<float, CloudAdaptor>,
+                                                     CloudAdaptor, 3, uint32_t>;
+
+struct KdTreeImpl {
+  MatX3f points;
+  CloudAdaptor adaptor;
+  std::unique_ptr<NanoTree> tree;
+};
+
+}  // namespace detail
+
 namespace {
-std::unique_ptr<detail::KdTreeImpl> build(MatX3f points) {
+std::unique_ptr<detail::KdTreeImpl> build(MatX3f points, int leaf_size) {
+  SPA_CHECK(leaf_size >= 1, "KdTree: leaf_size must be >= 1, got {}", leaf_size);
   auto impl = std::make_unique<detail::KdTreeImpl>();
   impl->points = std::move(points);
   impl->adaptor.pts = &impl->points;
-  // Leaf size 16: queries dominate (1-NN and short candidate lists); measured in bench kernels.
-  impl->tree = std::make_unique<detail::NanoTree>(3, impl->adaptor,
-                                                  nanoflann::KDTreeSingleIndexAdaptorParams(16));
+  impl->tree = std::make_unique<detail::NanoTree>(
+      3, impl->adaptor, nanoflann::KDTreeSingleIndexAdaptorParams(static_cast<size_t>(leaf_size)));
   if (impl->points.rows() > 0) impl->tree->buildIndex();
   return impl;
 }
@@ -28,12 +50,12 @@ void check_cloud(const torch::Tensor& t, const char* name) {
 }
 }  // namespace
 
-KdTree::KdTree(const MatX3f& points) : impl_(build(points)) {}
+KdTree::KdTree(const MatX3f& points, int leaf_size) : impl_(build(points, leaf_size)) {}
 
-KdTree::KdTree(const float* xyz, int64_t m) {
+KdTree::KdTree(const float* xyz, int64_t m, int leaf_size) {
   MatX3f p(m, 3);
   if (m > 0) std::memcpy(p.data(), xyz, sizeof(float) * 3 * m);
-  impl_ = build(std::move(p));
+  impl_ = build(std::move(p), leaf_size);
 }
 
 KdTree::~KdTree() = default;
@@ -72,12 +94,12 @@ int64_t KdTree::nearest(const float* q, float* sqdist) const {
   return i;
 }
 
-std::vector<std::pair<int64_t, float>> KdTree::radius(const float* q, float sq_radius) const {
+std::vector<std::pair<int64_t, float>> KdTree::radius(const float* q, float sq_radius, bool sorted) const {
   std::vector<std::pair<int64_t, float>> out;
   if (size() == 0) return out;
   std::vector<std::pair<uint32_t, float>> hits;
   nanoflann::SearchParams params;
-  params.sorted = true;
+  params.sorted = sorted;
   impl_->tree->radiusSearch(q, sq_radius, hits, params);
   out.reserve(hits.size());
   for (const auto& h : hits) out.emplace_back(static_cast<int64_t>(h.first), h.second);

@@ -5,7 +5,6 @@ target_sources(spa_core PRIVATE
   mesher.cpp
   spectral_poisson.cpp
   point_projection.cpp
-  analytic_shapes.cpp
   open3d_loader.cpp
 )
 # Last place the loader looks for libspa_open3d.so: this build's folder (tests run from sub-folders).

@@ -7,10 +7,10 @@
 #include <cmath>
 #include <map>
 #include <mutex>
-#include <nanoflann.hpp>
 #include <tuple>
 
 #include "spa/core/error.h"
+#include "spa/geometry/knn.h"
 
 namespace spa::mesh {
 namespace {
@@ -59,14 +59,6 @@ Plans get_plans(int nx, int ny, int nz, int threads, float* buffer) {
   return p;
 }
 
-struct PointCloudAdaptor {
-  const MatX3f& pts;
-  size_t kdtree_get_point_count() const { return static_cast<size_t>(pts.rows()); }
-  float kdtree_get_pt(size_t i, size_t d) const { return pts(static_cast<int64_t>(i), static_cast<int64_t>(d)); }
-  template <class B>
-  bool kdtree_get_bbox(B&) const { return false; }
-};
-
 // Trilinear weights of continuous grid coordinate u: base index and fractions.
 inline void cell_of(double u, int* i0, float* t) {
   const double f = std::floor(u);
@@ -87,19 +79,16 @@ int fft_friendly_size(int want) {
 }
 
 double mean_point_spacing(const MatX3f& points, int max_queries) {
-  using Tree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<float, PointCloudAdaptor>,
-                                                   PointCloudAdaptor, 3>;
-  PointCloudAdaptor adaptor{points};
-  Tree tree(3, adaptor, nanoflann::KDTreeSingleIndexAdaptorParams(16));
+  const geometry::KdTree tree(points);
   const int64_t n = points.rows();
   const int64_t q = std::min<int64_t>(n, max_queries);
   double sum = 0;
   int64_t used = 0;
   for (int64_t s = 0; s < q; ++s) {
     const int64_t i = s * n / q;
-    uint32_t idx[2];
+    int64_t idx[2];
     float d2[2];
-    tree.knnSearch(points.row(i).data(), 2, idx, d2);
+    tree.knn(points.row(i).data(), 2, idx, d2);
     sum += std::sqrt(static_cast<double>(d2[1]));
     ++used;
   }

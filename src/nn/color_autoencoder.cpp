@@ -4,20 +4,22 @@
 
 namespace spa::nn {
 
+// The options' JSON keys (core/json.h SPA_JSON_*).
+#define SPA_COLOR_AE_FIELDS(X) X(width) X(depth) X(feature_dim) X(weight_norm)
+
 ColorAutoencoderOptions ColorAutoencoderOptions::from_json(const Json& j) { return from_json(j, ColorAutoencoderOptions{}); }
 
 ColorAutoencoderOptions ColorAutoencoderOptions::from_json(const Json& j, const ColorAutoencoderOptions& d) {
-  check_json_keys(j, {"width", "depth", "feature_dim", "weight_norm"}, "color_autoencoder options");
+  check_json_keys(j, SPA_JSON_KEYS(SPA_COLOR_AE_FIELDS), "color_autoencoder options");
   ColorAutoencoderOptions o = d;
-  o.width = json_get(j, "width", d.width);
-  o.depth = json_get(j, "depth", d.depth);
-  o.feature_dim = json_get(j, "feature_dim", d.feature_dim);
-  o.weight_norm = json_get(j, "weight_norm", d.weight_norm);
+  SPA_JSON_READ(SPA_COLOR_AE_FIELDS, j, o, "color_autoencoder options");
   return o;
 }
 
 Json ColorAutoencoderOptions::to_json() const {
-  return Json{{"width", width}, {"depth", depth}, {"feature_dim", feature_dim}, {"weight_norm", weight_norm}};
+  Json j = Json::object();
+  SPA_JSON_WRITE(SPA_COLOR_AE_FIELDS, *this, j);
+  return j;
 }
 
 namespace {

@@ -6,24 +6,17 @@
 
 namespace spa::nn {
 
+// The options' JSON keys (core/json.h SPA_JSON_*).
+#define SPA_DELTA_NET_FIELDS(X)                                                                \
+  X(width) X(depth) X(input_scale) X(frequencies) X(skip_layers) X(cond_layers) X(cond_in_dim) \
+  X(cond_dim) X(weight_norm) X(rotation) X(output_init_scale)
+
 DeltaNetOptions DeltaNetOptions::from_json(const Json& j) { return from_json(j, DeltaNetOptions{}); }
 
 DeltaNetOptions DeltaNetOptions::from_json(const Json& j, const DeltaNetOptions& d) {
-  check_json_keys(j, {"width", "depth", "input_scale", "frequencies", "skip_layers", "cond_layers", "cond_in_dim",
-                      "cond_dim", "weight_norm", "rotation", "output_init_scale"},
-                  "delta_net options");
+  check_json_keys(j, SPA_JSON_KEYS(SPA_DELTA_NET_FIELDS), "delta_net options");
   DeltaNetOptions o = d;
-  o.width = json_get(j, "width", d.width);
-  o.depth = json_get(j, "depth", d.depth);
-  o.input_scale = json_get(j, "input_scale", d.input_scale);
-  o.frequencies = json_get(j, "frequencies", d.frequencies);
-  o.skip_layers = json_get(j, "skip_layers", d.skip_layers);
-  o.cond_layers = json_get(j, "cond_layers", d.cond_layers);
-  o.cond_in_dim = json_get(j, "cond_in_dim", d.cond_in_dim);
-  o.cond_dim = json_get(j, "cond_dim", d.cond_dim);
-  o.weight_norm = json_get(j, "weight_norm", d.weight_norm);
-  o.rotation = json_get(j, "rotation", d.rotation);
-  o.output_init_scale = json_get(j, "output_init_scale", d.output_init_scale);
+  SPA_JSON_READ(SPA_DELTA_NET_FIELDS, j, o, "delta_net options");
   SPA_CHECK(o.output_init_scale > 0, "delta_net options: key 'output_init_scale' must be > 0, got {}", o.output_init_scale);
   SPA_CHECK(o.rotation == "axis_angle" || o.rotation == "euler",
             "delta_net options: key 'rotation' must be \"axis_angle\" or \"euler\", got \"{}\"", o.rotation);
@@ -31,10 +24,9 @@ DeltaNetOptions DeltaNetOptions::from_json(const Json& j, const DeltaNetOptions&
 }
 
 Json DeltaNetOptions::to_json() const {
-  return Json{{"width", width},         {"depth", depth},           {"input_scale", input_scale},
-              {"frequencies", frequencies}, {"skip_layers", skip_layers}, {"cond_layers", cond_layers},
-              {"cond_in_dim", cond_in_dim}, {"cond_dim", cond_dim},   {"weight_norm", weight_norm},
-              {"rotation", rotation},       {"output_init_scale", output_init_scale}};
+  Json j = Json::object();
+  SPA_JSON_WRITE(SPA_DELTA_NET_FIELDS, *this, j);
+  return j;
 }
 
 MlpOptions DeltaNetOptions::mlp_options() const {

@@ -4,27 +4,23 @@
 
 namespace spa::nn {
 
+// The options' JSON keys (core/json.h SPA_JSON_*).
+#define SPA_LBS_NET_FIELDS(X)                                                                 \
+  X(width) X(depth) X(input_scale) X(frequencies) X(skip_layers) X(weight_norm) X(soft_blend)
+
 LbsNetOptions LbsNetOptions::from_json(const Json& j) { return from_json(j, LbsNetOptions{}); }
 
 LbsNetOptions LbsNetOptions::from_json(const Json& j, const LbsNetOptions& d) {
-  check_json_keys(j, {"width", "depth", "input_scale", "frequencies", "skip_layers", "weight_norm", "soft_blend"},
-                  "lbs_net options");
+  check_json_keys(j, SPA_JSON_KEYS(SPA_LBS_NET_FIELDS), "lbs_net options");
   LbsNetOptions o = d;
-  o.width = json_get(j, "width", d.width);
-  o.depth = json_get(j, "depth", d.depth);
-  o.input_scale = json_get(j, "input_scale", d.input_scale);
-  o.frequencies = json_get(j, "frequencies", d.frequencies);
-  o.skip_layers = json_get(j, "skip_layers", d.skip_layers);
-  o.weight_norm = json_get(j, "weight_norm", d.weight_norm);
-  o.soft_blend = json_get(j, "soft_blend", d.soft_blend);
+  SPA_JSON_READ(SPA_LBS_NET_FIELDS, j, o, "lbs_net options");
   return o;
 }
 
 Json LbsNetOptions::to_json() const {
-  return Json{{"width", width},         {"depth", depth},
-              {"input_scale", input_scale}, {"frequencies", frequencies},
-              {"skip_layers", skip_layers}, {"weight_norm", weight_norm},
-              {"soft_blend", soft_blend}};
+  Json j = Json::object();
+  SPA_JSON_WRITE(SPA_LBS_NET_FIELDS, *this, j);
+  return j;
 }
 
 LbsNetImpl::LbsNetImpl(const LbsNetOptions& o, const std::vector<int>& parents) : options_(o), softmax_(parents) {

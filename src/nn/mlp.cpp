@@ -8,6 +8,11 @@
 
 namespace spa::nn {
 
+// The options' JSON keys (core/json.h SPA_JSON_*).
+#define SPA_MLP_FIELDS(X)                                                             \
+  X(in_dim) X(out_dim) X(width) X(depth) X(input_scale) X(frequencies) X(skip_layers) \
+  X(cond_layers) X(cond_dim) X(weight_norm) X(softplus_beta)
+
 namespace {
 bool contains(const std::vector<int>& v, int x) { return std::find(v.begin(), v.end(), x) != v.end(); }
 }  // namespace
@@ -15,29 +20,16 @@ bool contains(const std::vector<int>& v, int x) { return std::find(v.begin(), v.
 MlpOptions MlpOptions::from_json(const Json& j) { return from_json(j, MlpOptions{}); }
 
 MlpOptions MlpOptions::from_json(const Json& j, const MlpOptions& d) {
-  check_json_keys(j, {"in_dim", "out_dim", "width", "depth", "input_scale", "frequencies", "skip_layers",
-                      "cond_layers", "cond_dim", "weight_norm", "softplus_beta"},
-                  "mlp options");
+  check_json_keys(j, SPA_JSON_KEYS(SPA_MLP_FIELDS), "mlp options");
   MlpOptions o = d;
-  o.in_dim = json_get(j, "in_dim", d.in_dim);
-  o.out_dim = json_get(j, "out_dim", d.out_dim);
-  o.width = json_get(j, "width", d.width);
-  o.depth = json_get(j, "depth", d.depth);
-  o.input_scale = json_get(j, "input_scale", d.input_scale);
-  o.frequencies = json_get(j, "frequencies", d.frequencies);
-  o.skip_layers = json_get(j, "skip_layers", d.skip_layers);
-  o.cond_layers = json_get(j, "cond_layers", d.cond_layers);
-  o.cond_dim = json_get(j, "cond_dim", d.cond_dim);
-  o.weight_norm = json_get(j, "weight_norm", d.weight_norm);
-  o.softplus_beta = json_get(j, "softplus_beta", d.softplus_beta);
+  SPA_JSON_READ(SPA_MLP_FIELDS, j, o, "mlp options");
   return o;
 }
 
 Json MlpOptions::to_json() const {
-  return Json{{"in_dim", in_dim},           {"out_dim", out_dim},         {"width", width},
-              {"depth", depth},             {"input_scale", input_scale}, {"frequencies", frequencies},
-              {"skip_layers", skip_layers}, {"cond_layers", cond_layers}, {"cond_dim", cond_dim},
-              {"weight_norm", weight_norm}, {"softplus_beta", softplus_beta}};
+  Json j = Json::object();
+  SPA_JSON_WRITE(SPA_MLP_FIELDS, *this, j);
+  return j;
 }
 
 MlpImpl::MlpImpl(const MlpOptions& o) : options_(o), enc_dim_(encoded_dim(o.in_dim, o.frequencies)) {

@@ -139,4 +139,38 @@ AnimateReport animate(const CompositeAvatar& avatar, const body::SmplxModel& mod
   return report;
 }
 
+body::SmplxParams template_params(const CompositeAvatar& avatar, const body::SmplxModel& model) {
+  const auto& a = *avatar.components.front().geometry;
+  auto p = body::SmplxParams::zeros(1, model.num_betas(), model.num_expression());
+  p.betas = a.mean_betas.to(torch::kCPU, torch::kFloat32).reshape({1, -1});
+  if (a.template_body_pose.defined()) p.body_pose = a.template_body_pose.to(torch::kCPU, torch::kFloat32).reshape({1, 63});
+  if (a.template_expression.defined())
+    p.expression = a.template_expression.to(torch::kCPU, torch::kFloat32).reshape({1, -1});
+  return p;
+}
+
+Mesh posed_avatar_mesh(const fs::path& avatar_dir, const fs::path& model_path, const fs::path& motion, int frame,
+                       bool labelled_points) {
+  const auto avatar = load_avatar_any(avatar_dir);
+  const auto model = avatar.load_body_model(model_path);
+  body::SmplxParams params;
+  if (motion.empty()) {
+    params = template_params(avatar, model);
+  } else {
+    const auto frames = load_motion(motion, model);
+    SPA_CHECK(frame >= 0 && frame < static_cast<int>(frames.size()), "--frame {} is out of range: {} has {} frames",
+              frame, motion.string(), frames.size());
+    params = frames[static_cast<size_t>(frame)].params;
+  }
+  if (labelled_points) {
+    const auto posed = pose_composite(avatar, model, params);
+    Mesh m;
+    m.vertices = posed.points;
+    m.normals = posed.normals;
+    m.labels = posed.labels;
+    return m;
+  }
+  return animate_frame(avatar, model, params, {});
+}
+
 }  // namespace spa::pipeline

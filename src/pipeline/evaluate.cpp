@@ -8,7 +8,7 @@
 #include "spa/core/progress.h"
 #include "spa/core/stopwatch.h"
 #include "spa/core/torch_eigen.h"
-#include "spa/data/sampling.h"
+#include "spa/geometry/surface_sampling.h"
 
 namespace spa::pipeline {
 namespace {
@@ -66,7 +66,7 @@ EvalReport evaluate_avatar(const CompositeAvatar& avatar, const body::SmplxModel
       methods.push_back({"smplx", {body_mesh, body_s}});
       t = Clock::now();
       const int64_t np = options.scan_points > 0 ? options.scan_points : avatar.num_points();
-      const auto samples = data::sample_surface(frame.scan, np, options.metrics.seed + 7);
+      const auto samples = geometry::sample_surface(frame.scan, np, options.metrics.seed + 7);
       Mesh scan_mesh = mesh::reconstruct_surface(samples.points, samples.normals, options.mesher);
       methods.push_back({"scan-points", {std::move(scan_mesh), since(t)}});
     }

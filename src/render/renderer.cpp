@@ -8,7 +8,7 @@
 #include <limits>
 
 #include "spa/core/error.h"
-#include "spa/render/embree_scene.h"
+#include "spa/geometry/embree_scene.h"
 #include "spa/render/text.h"
 
 namespace spa::render {
@@ -153,7 +153,7 @@ Image render_mesh(const Mesh& mesh, const RenderOptions& o) {
     SPA_CHECK(UF.minCoeff() >= 0 && UF.maxCoeff() < T, "render_mesh: uv indices out of range (uvs has {} rows)", T);
   }
   const MatX3f N = mesh.has_normals() ? mesh.normals : per_vertex_normals(mesh.vertices, mesh.faces);
-  const EmbreeScene scene = EmbreeScene::triangles(mesh.vertices, mesh.faces);
+  const geometry::EmbreeScene scene = geometry::EmbreeScene::triangles(mesh.vertices, mesh.faces);
   const Eigen::AlignedBox3f box = o.frame_box.isEmpty() ? bounds(mesh.vertices) : o.frame_box;
   const Camera cam = render_camera(box, o);
   const MatX3i& F = mesh.faces;
@@ -217,7 +217,7 @@ Image render_points(const Mesh& points, const RenderOptions& o) {
   box.extend(box.min() - Eigen::Vector3f::Constant(r));
   box.extend(box.max() + Eigen::Vector3f::Constant(r));
   if (!o.frame_box.isEmpty()) box = o.frame_box;
-  const EmbreeScene scene = EmbreeScene::spheres(cloud.vertices, r);
+  const geometry::EmbreeScene scene = geometry::EmbreeScene::spheres(cloud.vertices, r);
   const Camera cam = render_camera(box, o);
   const bool point_normals = cloud.has_normals();
   return trace(scene.scene(), cam, o, [&](const RTCRayHit& rh, const Eigen::Vector3f& dir) -> Eigen::Vector3f {

@@ -8,23 +8,12 @@
 #include "spa/core/error.h"
 #include "spa/core/progress.h"
 #include "spa/core/torch_eigen.h"
-#include "spa/data/sampling.h"
+#include "spa/geometry/surface_sampling.h"
 #include "spa/geometry/knn.h"
+#include "spa/geometry/surface_distance.h"
 
 namespace spa::train {
 namespace {
-
-// Mean distance and mean |cos| from every point of a to its nearest point of b.
-std::pair<double, double> one_way(const MatX3f& a, const MatX3f& an, const geometry::KdTree& tb, const MatX3f& bn) {
-  double d = 0, c = 0;
-  for (int64_t i = 0; i < a.rows(); ++i) {
-    float sq = 0;
-    const int64_t j = tb.nearest(a.row(i).data(), &sq);
-    d += std::sqrt(static_cast<double>(sq));
-    c += std::abs(static_cast<double>(an.row(i).dot(bn.row(j))));
-  }
-  return {d / static_cast<double>(a.rows()), c / static_cast<double>(a.rows())};
-}
 
 MatX3f rows(const MatX3f& m, const std::vector<int64_t>& idx) {
   MatX3f out(static_cast<int64_t>(idx.size()), 3);
@@ -37,10 +26,10 @@ MatX3f rows(const MatX3f& m, const std::vector<int64_t>& idx) {
 PointMetrics point_metrics(const MatX3f& pred, const MatX3f& pn, const MatX3f& gt, const MatX3f& gn) {
   SPA_CHECK(pred.rows() > 0 && gt.rows() > 0, "point_metrics: empty point set (pred {}, gt {})", pred.rows(), gt.rows());
   SPA_CHECK(pn.rows() == pred.rows() && gn.rows() == gt.rows(), "point_metrics: normals must match the points");
-  geometry::KdTree tp(pred), tg(gt);
-  const auto [d1, c1] = one_way(pred, pn, tg, gn);
-  const auto [d2, c2] = one_way(gt, gn, tp, pn);
-  return {500.0 * (d1 + d2), 0.5 * (c1 + c2)};
+  const geometry::KdTree tp(pred), tg(gt);
+  const geometry::ChamferFigures f =
+      geometry::chamfer_figures(geometry::one_way_to_points(pred, pn, tg, gn), geometry::one_way_to_points(gt, gn, tp, pn));
+  return {f.cd_mm, f.nc};
 }
 
 SplitMetrics evaluate_split(const avatar::Avatar& avatar, const body::SmplxModel& model,
@@ -57,7 +46,7 @@ SplitMetrics evaluate_split(const avatar::Avatar& avatar, const body::SmplxModel
   Progress prog("evaluate", static_cast<int64_t>(refs.size()));
   for (size_t fi = 0; fi < refs.size(); ++fi) {
     const auto f = data::load_frame(refs[fi], model);
-    const auto gt = data::sample_surface(f.scan, o.samples, o.seed + fi);
+    const auto gt = geometry::sample_surface(f.scan, o.samples, o.seed + fi);
     // Avatar: posed points in world coordinates, subsampled to as many points as the scan samples
     // so both sides of the Chamfer distance have the same density.
     const auto posed = avatar::pose_avatar(avatar, model, f.params, {true, false});
@@ -76,7 +65,7 @@ SplitMetrics evaluate_split(const avatar::Avatar& avatar, const body::SmplxModel
     Mesh body_mesh;
     body_mesh.vertices = to_matx3f(model.forward(f.params).vertices[0]);
     body_mesh.faces = to_matx3i(model.faces());
-    const auto bs = data::sample_surface(body_mesh, o.samples, o.seed + 104729 * (fi + 1));
+    const auto bs = geometry::sample_surface(body_mesh, o.samples, o.seed + 104729 * (fi + 1));
     const auto b = point_metrics(bs.points, bs.normals, gt.points, gt.normals);
     m.avatar.cd_mm += a.cd_mm;
     m.avatar.nc += a.nc;

@@ -8,7 +8,8 @@
 
 namespace spa::train {
 
-// One list of (key, member) drives both directions, so JSON and struct cannot drift apart.
+// One list of (key, member) drives both directions (core/json.h SPA_JSON_*), so JSON and struct
+// cannot drift apart.
 #define SPA_TRAIN_FIELDS(X)                                                                       \
   X(preset) X(seed) X(template_frame) X(points) X(batch) X(stage0_steps) X(stage0_lr)              \
   X(stage1_steps) X(geometry_steps) X(geometry_epochs) X(lr_delta) X(lr_lbs) X(delta_net)          \
@@ -22,32 +23,10 @@ namespace spa::train {
   X(chamfer) X(emd) X(normal) X(lbs_reg) X(offset_reg) X(mode) X(w_chamfer) X(w_emd) X(w_normal)  \
   X(w_reg) X(region_chamfer) X(region_normal) X(ref_lbs_reg) X(ref_offset_reg) X(emd_squared)
 
-namespace {
-
-template <class T>
-void read_into(const Json& j, const std::string& key, T& dst, const std::string& what) {
-  try {
-    if constexpr (std::is_same_v<T, Json>) {
-      SPA_CHECK(j.at(key).is_object(), "{}: '{}' must be an object", what, key);
-      dst = merge_patch(dst, j.at(key));
-    } else {
-      dst = j.at(key).get<T>();
-    }
-  } catch (const nlohmann::json::exception& e) {
-    SPA_THROW("{}: key '{}' has the wrong type ({}): {}", what, key, j.at(key).type_name(), e.what());
-  }
-}
-
-}  // namespace
-
 Json TrainOptions::to_json() const {
-  Json j, l;
-#define X(f) j[#f] = f;
-  SPA_TRAIN_FIELDS(X)
-#undef X
-#define X(f) l[#f] = loss.f;
-  SPA_LOSS_FIELDS(X)
-#undef X
+  Json j = Json::object(), l = Json::object();
+  SPA_JSON_WRITE(SPA_TRAIN_FIELDS, *this, j);
+  SPA_JSON_WRITE(SPA_LOSS_FIELDS, loss, l);
   j["loss"] = l;
   return j;
 }
@@ -55,29 +34,19 @@ Json TrainOptions::to_json() const {
 void TrainOptions::apply_json(const Json& j, const std::string& what) {
   SPA_CHECK(j.is_object(), "{}: a training config must be a JSON object", what);
   std::set<std::string> known{"loss"};
-#define X(f) known.insert(#f);
-  SPA_TRAIN_FIELDS(X)
-#undef X
+  for (const auto& k : SPA_JSON_KEYS(SPA_TRAIN_FIELDS)) known.insert(k);
   for (const auto& [k, v] : j.items())
     SPA_CHECK(known.count(k), "{}: unknown config key '{}' (valid keys: {})", what, k, fmt::join(known, ", "));
   // "preset" is only recorded here: the caller picks the preset first (TrainOptions::resolve).
-#define X(f) \
-  if (j.contains(#f)) read_into(j, #f, f, what);
-  SPA_TRAIN_FIELDS(X)
-#undef X
+  SPA_JSON_READ(SPA_TRAIN_FIELDS, j, *this, what);
   if (j.contains("loss")) {
     const Json& l = j.at("loss");
     SPA_CHECK(l.is_object(), "{}: 'loss' must be an object", what);
-    std::set<std::string> lk;
-#define X(f) lk.insert(#f);
-    SPA_LOSS_FIELDS(X)
-#undef X
+    const auto lk_list = SPA_JSON_KEYS(SPA_LOSS_FIELDS);
+    const std::set<std::string> lk(lk_list.begin(), lk_list.end());
     for (const auto& [k, v] : l.items())
       SPA_CHECK(lk.count(k), "{}: unknown key 'loss.{}' (valid keys: {})", what, k, fmt::join(lk, ", "));
-#define X(f) \
-  if (l.contains(#f)) read_into(l, #f, loss.f, what + " [loss]");
-    SPA_LOSS_FIELDS(X)
-#undef X
+    SPA_JSON_READ(SPA_LOSS_FIELDS, l, loss, what + " [loss]");
   }
   SPA_CHECK(loss.mode == "ref" || loss.mode == "paper", "{}: loss.mode is '{}', expected 'ref' or 'paper'", what,
             loss.mode);

@@ -16,7 +16,7 @@
 #include "spa/core/progress.h"
 #include "spa/core/torch_eigen.h"
 #include "spa/data/regions.h"
-#include "spa/data/sampling.h"
+#include "spa/geometry/surface_sampling.h"
 #include "spa/data/xhumans.h"
 #include "spa/geometry/emd.h"
 #include "spa/geometry/emd_json.h"
@@ -288,7 +288,7 @@ ScanBatch Trainer::sample_scans(const std::vector<int>& frames, int64_t m, uint6
   std::vector<torch::Tensor> P, N, C, R;
   for (size_t i = 0; i < frames.size(); ++i) {
     const auto& f = frames_[frames[i]];
-    auto s = data::sample_surface(f.scan, m, mix(seed, i), f.face_weights);
+    auto s = geometry::sample_surface(f.scan, m, mix(seed, i), f.face_weights);
     P.push_back(to_t(s.points));
     N.push_back(to_t(s.normals));
     C.push_back(s.colors.rows() == m ? to_t(s.colors) : torch::full({m, 3}, 0.5f));
@@ -348,7 +348,7 @@ LossRow Trainer::step_geometry(torch::optim::Optimizer& opt, int64_t step) {
   const auto fr = batch_frames(o_.seed, kGeometry, step, o_.batch, static_cast<int>(frames_.size()));
   const int64_t B = static_cast<int64_t>(fr.size()), N = o_.points;
   // Template samples (template space) and target scan samples (pose space), N each (ref).
-  const auto ts = data::sample_surface(template_scan_, N, seed_of(o_.seed, kGeometry, step, 1000), template_face_weights());
+  const auto ts = geometry::sample_surface(template_scan_, N, seed_of(o_.seed, kGeometry, step, 1000), template_face_weights());
   const auto x = to_t(ts.points), n = to_t(ts.normals);  // [N,3]
   const auto scans = sample_scans(fr, N, seed_of(o_.seed, kGeometry, step), true);
   std::vector<torch::Tensor> conds, bones;
@@ -424,7 +424,7 @@ LossRow Trainer::step_geometry(torch::optim::Optimizer& opt, int64_t step) {
 
 LossRow Trainer::step_semantic(torch::optim::Optimizer& opt, int64_t step) {
   const int64_t N = sem_points_.size(0);
-  const auto ts = data::sample_surface(template_scan_, N, seed_of(o_.seed, kSemantic, step), template_face_weights());
+  const auto ts = geometry::sample_surface(template_scan_, N, seed_of(o_.seed, kSemantic, step), template_face_weights());
   const auto y = to_t(ts.points).unsqueeze(0);
   opt.zero_grad();
   const auto p = sem_points_.unsqueeze(0);
@@ -502,7 +502,7 @@ void Trainer::begin_stage(int stage) {
     std::vector<torch::Tensor> pool;
     const int64_t per = std::max<int64_t>(1, o_.attribute_samples / static_cast<int64_t>(frames_.size()));
     for (size_t i = 0; i < frames_.size(); ++i) {
-      auto s = data::sample_surface(frames_[i].scan, per, seed_of(o_.seed, kAutoencoder, -1, i));
+      auto s = geometry::sample_surface(frames_[i].scan, per, seed_of(o_.seed, kAutoencoder, -1, i));
       if (s.colors.rows() == per) pool.push_back(to_t(s.colors));
     }
     color_pool_ = pool.empty() ? torch::full({1, 3}, 0.5f) : torch::cat(pool);
@@ -536,7 +536,7 @@ void Trainer::end_stage(int stage) {
   if (stage == kSemantic) {
     // Normal and colour of each semantic point from the closest template-scan face, found through
     // dense seeded samples of the scan (each sample carries its face's normal and colour).
-    const auto dense = data::sample_surface(template_scan_, o_.attribute_samples, seed_of(o_.seed, kSemantic, -1));
+    const auto dense = geometry::sample_surface(template_scan_, o_.attribute_samples, seed_of(o_.seed, kSemantic, -1));
     geometry::KdTree tree(dense.points);
     const auto pts = to_matx3f(sem_points_.detach());
     MatX3f nrm(pts.rows(), 3), col(pts.rows(), 3);

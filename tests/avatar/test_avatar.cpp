@@ -8,7 +8,7 @@
 #include "spa/avatar/semantic_samples.h"
 #include "spa/avatar/skinning.h"
 #include "spa/body/parts.h"
-#include "spa/body/synthetic_model.h"
+#include "spa/synth/synthetic_model.h"
 #include "spa/core/error.h"
 #include "spa/io/npz.h"
 #include "test_util.h"
@@ -21,7 +21,7 @@ using spa::test::TempDir;
 double max_abs(const torch::Tensor& a, const torch::Tensor& b) { return (a - b).abs().max().item<double>(); }
 
 const body::SmplxModel& model() {
-  static const body::SmplxModel m = body::SmplxModel::from_npz(body::make_synthetic_model({}), "synthetic");
+  static const body::SmplxModel m = body::SmplxModel::from_npz(synth::make_synthetic_model({}), "synthetic");
   return m;
 }
 

@@ -4,17 +4,17 @@
 #include <memory>
 
 #include "spa/body/smplx_model.h"
-#include "spa/body/synthetic_model.h"
-#include "spa/data/synthetic_subject.h"
+#include "spa/synth/synthetic_model.h"
+#include "spa/synth/synthetic_subject.h"
 #include "test_util.h"
 
 namespace spa::data::test {
 
 inline const body::SmplxModel& tiny_model() {
   static const body::SmplxModel model = [] {
-    body::SyntheticModelOptions o;
+    synth::SyntheticModelOptions o;
     o.target_vertices = 3000;
-    return body::SmplxModel::from_npz(body::make_synthetic_model(o), "synthetic(3000)");
+    return body::SmplxModel::from_npz(synth::make_synthetic_model(o), "synthetic(3000)");
   }();
   return model;
 }
@@ -25,7 +25,7 @@ inline const fs::path& tiny_subject(const std::string& preset) {
   auto& d = dirs[preset];
   if (!d) {
     d = std::make_unique<spa::test::TempDir>("spa_subject_" + preset);
-    SubjectOptions o;
+    synth::SubjectOptions o;
     o.preset = preset;
     o.seed = 3;
     o.train_takes = 1;
@@ -35,7 +35,7 @@ inline const fs::path& tiny_subject(const std::string& preset) {
     o.faces = 12000;
     o.atlas_size = 256;
     o.formats = "pkl,ply,obj";
-    make_subject(tiny_model(), "synthetic(3000)", d->path() / "subject", o);
+    synth::make_subject(tiny_model(), "synthetic(3000)", d->path() / "subject", o);
   }
   static std::map<std::string, fs::path> roots;
   return roots[preset] = d->path() / "subject";

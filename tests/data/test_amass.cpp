@@ -4,7 +4,7 @@
 #include "spa/body/rotation.h"
 #include "spa/core/error.h"
 #include "spa/data/amass.h"
-#include "spa/data/pose_sequence.h"
+#include "spa/synth/pose_sequence.h"
 #include "spa/io/npy_torch.h"
 #include "spa/io/npz.h"
 
@@ -14,14 +14,14 @@ namespace {
 using test::tiny_model;
 
 body::SmplxParams some_params(int64_t T) {
-  PoseSequenceOptions o;
+  synth::PoseSequenceOptions o;
   o.frames = static_cast<int>(T);
   o.seed = 5;
-  const auto seq = make_pose_sequence(o);
+  const auto seq = synth::make_pose_sequence(o);
   const body::SmplxModel& m = tiny_model();
   body::SmplxParams p = body::SmplxParams::zeros(T, m.num_betas(), m.num_expression());
   for (int64_t t = 0; t < T; ++t) {
-    const PoseFrame& f = seq[static_cast<size_t>(t)];
+    const synth::PoseFrame& f = seq[static_cast<size_t>(t)];
     p.global_orient[t].copy_(torch::tensor(std::vector<float>(f.global_orient.begin(), f.global_orient.end())));
     p.body_pose[t].copy_(torch::tensor(std::vector<float>(f.body_pose.begin(), f.body_pose.end())));
     p.left_hand_pose[t].copy_(torch::tensor(std::vector<float>(f.left_hand_pose.begin(), f.left_hand_pose.end())));

@@ -11,14 +11,14 @@
 
 #include "data_fixtures.h"
 #include "spa/data/atlas_convention.h"
-#include "spa/data/sampling.h"
+#include "spa/geometry/surface_sampling.h"
 #include "spa/data/xhumans.h"
 #include "spa/io/image_io.h"
 #include "spa/io/npy.h"
 #include "spa/io/obj.h"
 #include "spa/io/pickle.h"
 #include "spa/io/ply.h"
-#include "../../src/data/point_tree.h"
+#include "spa/geometry/knn.h"
 
 namespace spa::data {
 namespace {
@@ -58,7 +58,7 @@ const std::vector<Eigen::Vector3f> kExpected = {kRed,   // (0, 0)   -> raw[0, 0]
 // Colours at the mesh's vertices through the training sampler (evaluate_samples: bilinear
 // texture lookup at the interpolated uv), one sample on each vertex.
 std::vector<Eigen::Vector3f> sampled_vertex_colors(const Mesh& m) {
-  SurfaceSamples s;
+  geometry::SurfaceSamples s;
   s.face_ids.resize(m.num_vertices());
   s.barycentrics.setZero(m.num_vertices(), 3);
   for (int64_t v = 0; v < m.num_vertices(); ++v) {
@@ -67,7 +67,7 @@ std::vector<Eigen::Vector3f> sampled_vertex_colors(const Mesh& m) {
       for (int k = 0; k < 3 && !found; ++k)
         if (m.faces(f, k) == v) s.face_ids[v] = static_cast<int>(f), s.barycentrics(v, k) = 1, found = true;
   }
-  evaluate_samples(m, s);
+  geometry::evaluate_samples(m, s);
   std::vector<Eigen::Vector3f> out;
   for (int64_t v = 0; v < m.num_vertices(); ++v) out.push_back(s.colors.row(v).transpose());
   return out;
@@ -138,7 +138,7 @@ TEST(XHumansAtlas, SyntheticSubjectsPlyColoursFollowTheRuleOnItsPickle) {
   const std::vector<uint8_t> raw = a.to_vector<uint8_t>();
   const std::vector<float> verts = d.get("vertices")->as_array().to_vector<float>(), uvs = d.get("uvs")->as_array().to_vector<float>();
   const int64_t V = static_cast<int64_t>(verts.size() / 3);
-  detail::PointTree tree(ply.vertices);
+  geometry::KdTree tree(ply.vertices);
   auto texel = [&](int64_t row, int64_t col) -> Eigen::Vector3f {
     const uint8_t* p = &raw[static_cast<size_t>((row * W + col) * 3)];
     return Eigen::Vector3f(p[0], p[1], p[2]) / 255.0f;
@@ -146,7 +146,7 @@ TEST(XHumansAtlas, SyntheticSubjectsPlyColoursFollowTheRuleOnItsPickle) {
   std::vector<float> err_rule, err_flipped;
   for (int64_t v = 0; v < V; v += 7) {
     float d2 = 0;
-    const uint32_t j = tree.nearest(&verts[static_cast<size_t>(3 * v)], &d2);
+    const int64_t j = tree.nearest(&verts[static_cast<size_t>(3 * v)], &d2);
     ASSERT_LT(d2, 1e-10f);
     const float u = std::clamp(uvs[static_cast<size_t>(2 * v)], 0.0f, 1.0f), vv = std::clamp(uvs[static_cast<size_t>(2 * v + 1)], 0.0f, 1.0f);
     const int64_t col = std::lround(u * (W - 1)), row = std::lround(vv * (H - 1)), row_obj = std::lround((1 - vv) * (H - 1));

@@ -5,13 +5,14 @@
 #include <random>
 
 #include "spa/core/error.h"
-#include "spa/eval/inside_outside.h"
-#include "spa/mesh/analytic_shapes.h"
+#include "spa/geometry/inside_outside.h"
+#include "spa/synth/analytic_shapes.h"
 #include "spa/mesh/mesh_checks.h"
 #include "spa/mesh/mesher.h"
 #include "spa/mesh/spectral_poisson.h"
 
 namespace spa::mesh {
+using namespace spa::synth;  // the analytic test shapes
 namespace {
 
 struct Sample {
@@ -112,10 +113,10 @@ TEST(SpectralMesher, FingersStaySeparate) {
   Sample s;
   sample_mesh_surface(gt, 51200, 3, &s.points, &s.normals);
   const Mesh m = reconstruct_surface(s.points, s.normals);
-  eval::GridSpec g;  // the right hand's four fingers, between palm and tips
+  geometry::GridSpec g;  // the right hand's four fingers, between palm and tips
   g.box = Eigen::AlignedBox3f(Eigen::Vector3f(0.355f, 0.70f, -0.045f), Eigen::Vector3f(0.385f, 0.74f, 0.045f));
   g.n[0] = 12, g.n[1] = 16, g.n[2] = 72;
-  const std::vector<uint8_t> inside = eval::grid_inside(m.vertices, m.faces, g);
+  const std::vector<uint8_t> inside = geometry::grid_inside(m.vertices, m.faces, g);
   int gap = 0, gap_filled = 0, finger = 0, finger_lost = 0;
   for (int k = 0; k < g.n[2]; ++k)
     for (int j = 0; j < g.n[1]; ++j)

@@ -4,10 +4,11 @@
 #include <random>
 
 #include "spa/core/error.h"
-#include "spa/mesh/analytic_shapes.h"
+#include "spa/synth/analytic_shapes.h"
 #include "spa/mesh/point_projection.h"
 
 namespace spa::mesh {
+using namespace spa::synth;  // the analytic test shapes
 namespace {
 
 // Points on the unit sphere, with outward normals.

@@ -6,11 +6,11 @@
 
 #include "spa/avatar/pose_avatar.h"
 #include "spa/body/parts.h"
-#include "spa/body/synthetic_model.h"
+#include "spa/synth/synthetic_model.h"
 #include "spa/core/error.h"
 #include "spa/core/torch_eigen.h"
-#include "spa/data/sampling.h"
-#include "spa/data/synthetic_subject.h"
+#include "spa/geometry/surface_sampling.h"
+#include "spa/synth/synthetic_subject.h"
 #include "spa/data/xhumans.h"
 #include "spa/geometry/knn.h"
 #include "spa/io/npz.h"
@@ -30,13 +30,13 @@ struct World {
   fs::path model_path, subject;
   body::SmplxModel model;
   World() {
-    body::SyntheticModelOptions mo;
+    synth::SyntheticModelOptions mo;
     mo.target_vertices = 3000;
     model_path = dir / "model.npz";
-    io::write_npz(model_path, body::make_synthetic_model(mo));
+    io::write_npz(model_path, synth::make_synthetic_model(mo));
     model = body::SmplxModel::load(model_path);
     subject = dir / "subject";
-    data::SubjectOptions so;
+    synth::SubjectOptions so;
     so.preset = "clothed";
     so.train_takes = 1;
     so.test_takes = 1;
@@ -44,7 +44,7 @@ struct World {
     so.test_frames = 2;
     so.faces = 6000;
     so.atlas_size = 256;
-    data::make_subject(model, model_path, subject, so);
+    synth::make_subject(model, model_path, subject, so);
   }
 };
 World& world() {

@@ -3,6 +3,7 @@
 #pragma once
 #include <nlohmann/json.hpp>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include "spa/core/error.h"
@@ -34,4 +35,47 @@ T json_get(const Json& j, const std::string& key, const T& fallback) {
   }
 }
 
+// dst = j[key] when j is an object holding key (a member of type Json is merge-patched instead,
+// and must be given an object); a value of the wrong type names `what` and the key.
+template <class T>
+void read_json_field(const Json& j, const char* key, T& dst, const std::string& what) {
+  if (!j.is_object() || !j.contains(key)) return;
+  try {
+    if constexpr (std::is_same_v<T, Json>) {
+      SPA_CHECK(j.at(key).is_object(), "{}: '{}' must be an object", what, key);
+      dst = merge_patch(dst, j.at(key));
+    } else {
+      dst = j.at(key).get<T>();
+    }
+  } catch (const nlohmann::json::exception& e) {
+    SPA_THROW("{}: key '{}' has the wrong type ({}): {}", what, key, j.at(key).type_name(), e.what());
+  }
+}
+
 }  // namespace spa
+
+// One JSON mechanism for every options struct: a field list names the members once,
+//   #define SPA_MLP_FIELDS(X) X(in_dim) X(out_dim) X(width) ...
+// (the JSON key is the member's name) and these expand it, so that the valid keys, the reader
+// and the writer cannot drift apart:
+//   SPA_JSON_KEYS(FIELDS)                     std::vector<std::string> of the keys, in list order
+//   SPA_JSON_WRITE(FIELDS, object, json)      json[key] = object.member for every field
+//   SPA_JSON_READ(FIELDS, json, object, what) object.member = json[key] for the keys present
+//                                             (read_json_field; `what` names the options in errors)
+#define SPA_JSON_KEY_(f) #f,
+#define SPA_JSON_KEYS(FIELDS) (std::vector<std::string>{FIELDS(SPA_JSON_KEY_)})
+#define SPA_JSON_WRITE_(f) spa_json_out_[#f] = spa_json_src_.f;
+#define SPA_JSON_WRITE(FIELDS, object, json) \
+  do {                                       \
+    const auto& spa_json_src_ = (object);    \
+    ::spa::Json& spa_json_out_ = (json);     \
+    FIELDS(SPA_JSON_WRITE_)                  \
+  } while (0)
+#define SPA_JSON_READ_(f) ::spa::read_json_field(spa_json_in_, #f, spa_json_dst_.f, spa_json_what_);
+#define SPA_JSON_READ(FIELDS, json, object, what) \
+  do {                                            \
+    const ::spa::Json& spa_json_in_ = (json);     \
+    auto& spa_json_dst_ = (object);               \
+    const std::string spa_json_what_ = (what);    \
+    FIELDS(SPA_JSON_READ_)                        \
+  } while (0)

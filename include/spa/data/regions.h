@@ -22,6 +22,12 @@ const char* region_name(int region);
 // points [N,3], posed_smplx_vertices [V,3], vertex_region [V] -> [N].
 VecXi region_labels(const MatX3f& points, const MatX3f& posed_smplx_vertices, const std::vector<int>& vertex_region);
 
+// Label of every face [F] from its corners' labels vertex_label[V] (each in [0, num_labels)): the
+// first corner's, unless the other two agree on another. The one rule behind region_face_weights
+// and avatar::face_parts. `who` names the caller in errors.
+std::vector<int> majority_face_labels(const MatX3i& faces, const int* vertex_label, int64_t num_vertices,
+                                      int num_labels, const char* who);
+
 // Per-face area multipliers for region-weighted sampling (part-aware point budgets): face f gets
 // weight[region] of its region, the majority of its three vertices' regions (ties: the first
 // vertex's). faces [F,3] indices into vertex_region -> [F].

@@ -1,6 +1,7 @@
 // Surface metrics between a predicted and a ground-truth mesh (METHOD.md section 9, issue #8):
 // CD and CD-MAX (point-to-surface distances, not squared, in mm), NC, volumetric IoU and, labelled
-// as such, the bounding-box IoU that the authors' code reports under the name "IoU".
+// as such, the bounding-box IoU that the authors' code reports under the name "IoU". The protocol
+// (samples, seeds, masks) lives here; the figures are geometry/surface_distance.h's.
 #pragma once
 #include <Eigen/Core>
 #include <cstdint>
@@ -43,10 +44,5 @@ SampleMask nearest_vertex_mask(const MatX3f& vertices, const std::vector<bool>& 
 // leaves no samples on one of the meshes.
 SurfaceMetrics compare_meshes(const Mesh& pred, const Mesh& gt, const MetricOptions& options,
                               const SampleMask* mask = nullptr);
-
-// Area-weighted samples on a triangle mesh: points [N,3] and their faces [N]. Seeded and
-// independent of the thread count.
-void sample_mesh_surface(const MatX3f& vertices, const MatX3i& faces, int64_t n, uint64_t seed, MatX3f* points,
-                         VecXi* face_ids);
 
 }  // namespace spa::eval

@@ -1,5 +1,6 @@
-// Nearest neighbours between point sets: a KD-tree on an N x 3 cloud (nanoflann) for reuse by
-// eval / meshing, and batched tensor front ends used by the losses (Chamfer, EMD candidate
+// Nearest neighbours between point sets: the one KD-tree on an N x 3 cloud (nanoflann) that every
+// area uses (data's region labels and sample elimination, eval's masks, the meshers' spacing,
+// the surface metrics), and batched tensor front ends used by the losses (Chamfer, EMD candidate
 // lists, appearance K-NN). Letters: B batch, N query points, M reference points, K neighbours.
 #pragma once
 #include <torch/types.h>
@@ -20,9 +21,11 @@ struct KdTreeImpl;
 // KD-tree over a copy of `points` (#M by 3). Queries are const and thread-safe.
 class KdTree {
  public:
-  explicit KdTree(const MatX3f& points);
+  // leaf_size: points per leaf (16 measured best in bench kernels; queries return the same
+  // neighbours whatever it is, only exact ties may resolve to another index).
+  explicit KdTree(const MatX3f& points, int leaf_size = 16);
   // Builds from a raw row-major [M,3] float buffer (copied).
-  KdTree(const float* xyz, int64_t m);
+  KdTree(const float* xyz, int64_t m, int leaf_size = 16);
   ~KdTree();
   KdTree(KdTree&&) noexcept;
   KdTree& operator=(KdTree&&) noexcept;
@@ -35,8 +38,9 @@ class KdTree {
   int knn(const float* q, int k, int64_t* idx, float* sqdist) const;
   // Nearest point of q; returns its index (-1 for an empty tree), squared distance in *sqdist.
   int64_t nearest(const float* q, float* sqdist = nullptr) const;
-  // Every point with squared distance <= sq_radius, ascending: (index, squared distance).
-  std::vector<std::pair<int64_t, float>> radius(const float* q, float sq_radius) const;
+  // Every point with squared distance <= sq_radius: (index, squared distance), ascending by
+  // distance, or in the tree's visiting order when !sorted (cheaper; deterministic).
+  std::vector<std::pair<int64_t, float>> radius(const float* q, float sq_radius, bool sorted = true) const;
 
  private:
   std::unique_ptr<detail::KdTreeImpl> impl_;

@@ -40,6 +40,15 @@ Mesh animate_frame(const CompositeAvatar& avatar, const body::SmplxModel& model,
                    const AnimateOptions& options, std::map<std::string, double>* stage_seconds = nullptr,
                    PosedComposite* posed = nullptr);
 
+// The avatar's template pose (the frame it was trained from, translation removed): B = 1 params.
+body::SmplxParams template_params(const CompositeAvatar& avatar, const body::SmplxModel& model);
+
+// The avatar at frame `frame` of `motion` (a motion source, load_motion; empty: its template
+// pose) as a mesh with vertex colours (animate_frame), or with labelled_points its posed points
+// with their part labels and no faces. model_path empty: the model it was trained with.
+Mesh posed_avatar_mesh(const fs::path& avatar_dir, const fs::path& model_path, const fs::path& motion, int frame,
+                       bool labelled_points);
+
 // Writes out/<frame name>.<format> per frame (names with '/' become '_'), out/animate.json.
 AnimateReport animate(const CompositeAvatar& avatar, const body::SmplxModel& model,
                       const std::vector<MotionFrame>& frames, const fs::path& out, const AnimateOptions& options);
