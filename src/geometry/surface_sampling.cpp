@@ -3,12 +3,13 @@
 #include <algorithm>
 #include <cmath>
 #include <queue>
+#include <random>
 
-#include "point_tree.h"
 #include "spa/core/error.h"
 #include "spa/core/rng.h"
+#include "spa/geometry/knn.h"
 
-namespace spa::data {
+namespace spa::geometry {
 namespace {
 
 // Validates the mesh and returns the cumulative face areas (double, for exact CDF arithmetic),

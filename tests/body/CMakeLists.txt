@@ -7,4 +7,3 @@ spa_add_test(test_body
   test_smplx_load.cpp
   test_smplx_reference.cpp
 )
-spa_add_test(test_synthetic_model test_synthetic_model.cpp)
