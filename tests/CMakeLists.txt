@@ -24,3 +24,9 @@ endfunction()
 foreach(area core io body data geometry losses nn mesh avatar train eval render export pipeline synth cli)
   add_subdirectory(${area})
 endforeach()
+
+# The layer order of docs/ARCHITECTURE.md: no area includes one above it (issue #20).
+if(SPA_PYTHON)
+  add_test(NAME Layers.IncludesFollowTheLayerOrder
+           COMMAND ${SPA_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/layers_check.py ${PROJECT_SOURCE_DIR})
+endif()

@@ -128,10 +128,9 @@ SurfaceDistance compare_surfaces(const Mesh& pred, const Mesh& gt, int64_t n, ui
   const KdTree tp(p.points), tg(g.points);
   const OneWayDistance p2g = one_way_to_points(p.points, p.normals, tg, g.normals);
   const OneWayDistance g2p = one_way_to_points(g.points, g.normals, tp, p.normals);
-  const ChamferFigures f = chamfer_figures(p2g, g2p);
   SurfaceDistance r;
-  r.cd_mm = f.cd_mm;
-  r.nc = f.nc;
+  r.cd_mm = 500.0 * (p2g.mean + g2p.mean);  // = chamfer_figures' cd_mm, in the order the benchmarks were recorded
+  r.nc = 0.5 * (p2g.nc + g2p.nc);
   r.p2s_max_mm = 1000.0 * p2g.max;
   return r;
 }

@@ -27,9 +27,10 @@ PointMetrics point_metrics(const MatX3f& pred, const MatX3f& pn, const MatX3f& g
   SPA_CHECK(pred.rows() > 0 && gt.rows() > 0, "point_metrics: empty point set (pred {}, gt {})", pred.rows(), gt.rows());
   SPA_CHECK(pn.rows() == pred.rows() && gn.rows() == gt.rows(), "point_metrics: normals must match the points");
   const geometry::KdTree tp(pred), tg(gt);
-  const geometry::ChamferFigures f =
-      geometry::chamfer_figures(geometry::one_way_to_points(pred, pn, tg, gn), geometry::one_way_to_points(gt, gn, tp, pn));
-  return {f.cd_mm, f.nc};
+  const geometry::OneWayDistance p2g = geometry::one_way_to_points(pred, pn, tg, gn);
+  const geometry::OneWayDistance g2p = geometry::one_way_to_points(gt, gn, tp, pn);
+  // chamfer_figures' CD and NC, summed in the order the training logs were recorded with.
+  return {500.0 * (p2g.mean + g2p.mean), 0.5 * (p2g.nc + g2p.nc)};
 }
 
 SplitMetrics evaluate_split(const avatar::Avatar& avatar, const body::SmplxModel& model,
