@@ -31,22 +31,21 @@ BodyFingerprint BodyFingerprint::of(const body::SmplxModel& model) {
   return f;
 }
 
+// The records' JSON keys (core/json.h SPA_JSON_*); absent keys keep the struct's defaults.
+#define SPA_BODY_FINGERPRINT_FIELDS(X) \
+  X(num_vertices) X(num_faces) X(num_joints) X(num_betas) X(num_expression) X(v_template_hash) X(shape_hash)
+#define SPA_PROVENANCE_FIELDS(X) X(subject) X(git_commit) X(spa_version) X(created_utc) X(seed) X(train_seconds)
+
 Json BodyFingerprint::to_json() const {
-  return Json{{"num_vertices", num_vertices}, {"num_faces", num_faces},       {"num_joints", num_joints},
-              {"num_betas", num_betas},       {"num_expression", num_expression},
-              {"v_template_hash", v_template_hash}, {"shape_hash", shape_hash}};
+  Json j = Json::object();
+  SPA_JSON_WRITE(SPA_BODY_FINGERPRINT_FIELDS, *this, j);
+  return j;
 }
 
 BodyFingerprint BodyFingerprint::from_json(const Json& j, const std::string& what) {
   SPA_CHECK(j.is_object(), "{}: 'body' must be an object", what);
   BodyFingerprint f;
-  f.num_vertices = json_get<int64_t>(j, "num_vertices", 0);
-  f.num_faces = json_get<int64_t>(j, "num_faces", 0);
-  f.num_joints = json_get<int64_t>(j, "num_joints", 0);
-  f.num_betas = json_get<int64_t>(j, "num_betas", 0);
-  f.num_expression = json_get<int64_t>(j, "num_expression", 0);
-  f.v_template_hash = json_get<std::string>(j, "v_template_hash", "");
-  f.shape_hash = json_get<std::string>(j, "shape_hash", "");
+  SPA_JSON_READ(SPA_BODY_FINGERPRINT_FIELDS, j, f, what + " 'body'");
   return f;
 }
 
@@ -70,18 +69,14 @@ void BodyFingerprint::check_matches(const BodyFingerprint& m, const std::string&
 
 // ---------------------------------------------------------------------------------------------
 Json Provenance::to_json() const {
-  return Json{{"subject", subject},         {"git_commit", git_commit}, {"spa_version", spa_version},
-              {"created_utc", created_utc}, {"seed", seed},             {"train_seconds", train_seconds}};
+  Json j = Json::object();
+  SPA_JSON_WRITE(SPA_PROVENANCE_FIELDS, *this, j);
+  return j;
 }
 
 Provenance Provenance::from_json(const Json& j) {
   Provenance p;
-  p.subject = json_get<std::string>(j, "subject", "");
-  p.git_commit = json_get<std::string>(j, "git_commit", "");
-  p.spa_version = json_get<std::string>(j, "spa_version", "");
-  p.created_utc = json_get<std::string>(j, "created_utc", "");
-  p.seed = json_get<uint64_t>(j, "seed", 0);
-  p.train_seconds = json_get<double>(j, "train_seconds", 0.0);
+  SPA_JSON_READ(SPA_PROVENANCE_FIELDS, j, p, "avatar provenance");
   return p;
 }
 
