@@ -170,7 +170,8 @@ Mesh posed_avatar_mesh(const fs::path& avatar_dir, const fs::path& model_path, c
     m.labels = posed.labels;
     return m;
   }
-  return animate_frame(avatar, model, params, {});
+  const AnimateOptions defaults;
+  return animate_frame(avatar, model, params, defaults);
 }
 
 }  // namespace spa::pipeline

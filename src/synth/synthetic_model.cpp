@@ -121,12 +121,12 @@ io::NpzMap to_npz(const SyntheticBody& b) {
   };
   z["J_regressor"] = dense(b.j_regressor);
   z["weights"] = dense(b.weights);
-  std::vector<uint32_t> kt(2 * synth::kJoints);
-  for (int j = 0; j < synth::kJoints; ++j) {
+  std::vector<uint32_t> kt(2 * bodygen::kJoints);
+  for (int j = 0; j < bodygen::kJoints; ++j) {
     kt[j] = b.parents[j] < 0 ? 0xFFFFFFFFu : uint32_t(b.parents[j]);
-    kt[synth::kJoints + j] = uint32_t(j);
+    kt[bodygen::kJoints + j] = uint32_t(j);
   }
-  z["kintree_table"] = io::make_npy<uint32_t>({2, synth::kJoints}, kt.data());
+  z["kintree_table"] = io::make_npy<uint32_t>({2, bodygen::kJoints}, kt.data());
   z["hands_componentsl"] = dense(b.hands_components_l);
   z["hands_componentsr"] = dense(b.hands_components_r);
   z["hands_meanl"] = io::make_npy<double>({45}, b.hands_mean_l.data());
