@@ -1,14 +1,11 @@
 #include "spa/avatar/semantic_samples.h"
 
-#include <algorithm>
-#include <cmath>
-#include <random>
-
 #include "spa/avatar/shape_str.h"
 #include "spa/body/parts.h"
 #include "spa/core/error.h"
 #include "spa/core/torch_eigen.h"
 #include "spa/data/regions.h"
+#include "spa/geometry/surface_sampling.h"
 
 namespace spa::avatar {
 
@@ -30,60 +27,35 @@ SemanticSamples semantic_samples(const body::SmplxModel& model, const torch::Ten
   SPA_CHECK(o.n > 0, "semantic_samples: n must be positive, got {}", o.n);
   SPA_CHECK(vertices.dim() == 2 && vertices.size(0) == model.num_vertices() && vertices.size(1) == 3,
             "semantic_samples: vertices must be [{},3], got {}", model.num_vertices(), shape_str(vertices.sizes()));
-  const auto faces = model.faces().to(torch::kCPU, torch::kInt64).contiguous();
-  const auto vt = model.v_template().to(torch::kCPU, torch::kFloat64).contiguous();
-  const int64_t F = faces.size(0);
+  const int64_t F = model.num_faces();
   SPA_CHECK(o.face_weights.empty() || static_cast<int64_t>(o.face_weights.size()) == F,
             "semantic_samples: {} face weights for the {} faces of '{}'", o.face_weights.size(), F, model.source());
-  std::vector<char> excluded(F, 0);
-  if (o.exclude_eyeballs)
-    for (int f : model.eyeball_face_ids()) excluded.at(f) = 1;
-
-  // Cumulative area on the rest template (double: 20k faces of ~1e-5 m^2 each).
-  const auto* fp = faces.data_ptr<int64_t>();
-  const auto* v = vt.data_ptr<double>();
-  std::vector<double> cdf(F);
-  double acc = 0;
-  for (int64_t i = 0; i < F; ++i) {
-    if (!excluded[i]) {
-      const double* a = v + 3 * fp[3 * i];
-      const double* b = v + 3 * fp[3 * i + 1];
-      const double* c = v + 3 * fp[3 * i + 2];
-      const double e1[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]}, e2[3] = {c[0] - a[0], c[1] - a[1], c[2] - a[2]};
-      const double x = e1[1] * e2[2] - e1[2] * e2[1], y = e1[2] * e2[0] - e1[0] * e2[2], z = e1[0] * e2[1] - e1[1] * e2[0];
-      const double w = o.face_weights.empty() ? 1.0 : o.face_weights[static_cast<size_t>(i)];
-      SPA_CHECK(std::isfinite(w) && w >= 0, "semantic_samples: face weight {} of face {} is not finite and >= 0", w, i);
-      acc += 0.5 * std::sqrt(x * x + y * y + z * z) * w;
-    }
-    cdf[i] = acc;
+  // Area-weighted (face, barycentric) pairs on the rest template (areas in double: 20k faces of
+  // ~1e-5 m^2 each), eyeballs excluded by a zero weight; the generator is std::mt19937_64 with its
+  // own uniform mapping, the same on every standard library and machine.
+  geometry::SampleOptions so(geometry::SampleStream::Mt64);
+  so.double_areas = true;
+  so.face_weights = o.face_weights;
+  if (o.exclude_eyeballs) {
+    if (so.face_weights.empty()) so.face_weights.assign(static_cast<size_t>(F), 1.0f);
+    for (int f : model.eyeball_face_ids()) so.face_weights.at(static_cast<size_t>(f)) = 0;
   }
-  SPA_CHECK(acc > 0, "semantic_samples: the body model '{}' has zero surface area", model.source());
-
-  // Own generator and uniform mapping (no std:: distributions), so the pairs are the same on
-  // every standard library and machine.
-  std::mt19937_64 rng(o.seed ^ 0x5eed5a3a11ull);
-  auto uniform = [&] { return static_cast<double>(rng() >> 11) * (1.0 / 9007199254740992.0); };
+  Mesh rest;
+  rest.vertices = to_matx3f(model.v_template());
+  rest.faces = to_matx3i(model.faces());
+  const geometry::SurfaceSamples g = geometry::sample_surface(rest, o.n, o.seed ^ 0x5eed5a3a11ull, so);
   const auto parts = face_parts(model);
   SemanticSamples s;
   s.face_ids = torch::empty({o.n}, torch::kInt64);
-  s.barycentrics = torch::empty({o.n, 3}, torch::kFloat32);
+  s.barycentrics = torch::from_blob(const_cast<float*>(g.barycentrics.data()), {o.n, 3}, torch::kFloat32).clone();
   s.labels = torch::empty({o.n}, torch::kInt64);
   auto* fid = s.face_ids.data_ptr<int64_t>();
-  auto* bary = s.barycentrics.data_ptr<float>();
   auto* lab = s.labels.data_ptr<int64_t>();
   for (int64_t i = 0; i < o.n; ++i) {
-    const double r = uniform() * acc;
-    int64_t f = std::upper_bound(cdf.begin(), cdf.end(), r) - cdf.begin();
-    f = std::min(f, F - 1);
-    while (excluded[f] && f > 0) --f;  // r landed on a zero-width step: take the face that owns it
-    const double u = std::sqrt(uniform()), w = uniform();
-    const double b0 = 1 - u, b1 = u * (1 - w), b2 = u * w;  // uniform on the triangle
-    fid[i] = f;
-    bary[3 * i] = static_cast<float>(b0);
-    bary[3 * i + 1] = static_cast<float>(b1);
-    bary[3 * i + 2] = static_cast<float>(b2);
-    lab[i] = parts[f];
+    fid[i] = g.face_ids[i];
+    lab[i] = parts[static_cast<size_t>(g.face_ids[i])];
   }
+  const auto faces = model.faces().to(torch::kCPU, torch::kInt64).contiguous();
   s.positions = place_samples(faces, vertices.to(torch::kFloat32), s.face_ids, s.barycentrics);
   return s;
 }

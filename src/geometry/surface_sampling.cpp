@@ -12,9 +12,19 @@
 namespace spa::geometry {
 namespace {
 
+// Area of face f in double arithmetic (SampleOptions::double_areas).
+double face_area_double(const Mesh& m, Eigen::Index f) {
+  const Eigen::Vector3d a = m.vertices.row(m.faces(f, 0)).cast<double>().transpose();
+  const Eigen::Vector3d e1 = m.vertices.row(m.faces(f, 1)).cast<double>().transpose() - a;
+  const Eigen::Vector3d e2 = m.vertices.row(m.faces(f, 2)).cast<double>().transpose() - a;
+  const double x = e1[1] * e2[2] - e1[2] * e2[1], y = e1[2] * e2[0] - e1[0] * e2[2], z = e1[0] * e2[1] - e1[1] * e2[0];
+  return 0.5 * std::sqrt(x * x + y * y + z * z);
+}
+
 // Validates the mesh and returns the cumulative face areas (double, for exact CDF arithmetic),
-// each times face_weights[f] when given.
-std::vector<double> area_cdf(const Mesh& mesh, const char* who, const std::vector<float>* face_weights = nullptr) {
+// each times face_weights[f] when given; *face_mass (when given) gets each face's own term.
+std::vector<double> area_cdf(const Mesh& mesh, const char* who, const std::vector<float>* face_weights = nullptr,
+                             bool double_areas = false, std::vector<double>* face_mass = nullptr) {
   SPA_CHECK(mesh.num_faces() > 0 && mesh.num_vertices() > 0,
             "{}: the mesh is empty ({} vertices, {} faces); sampling needs triangles", who, mesh.num_vertices(),
             mesh.num_faces());
@@ -25,14 +35,16 @@ std::vector<double> area_cdf(const Mesh& mesh, const char* who, const std::vecto
     SPA_CHECK(static_cast<Eigen::Index>(face_weights->size()) == areas.size(), "{}: {} face weights for {} faces", who,
               face_weights->size(), areas.size());
   std::vector<double> cdf(static_cast<size_t>(areas.size()));
+  if (face_mass) face_mass->resize(cdf.size());
   double total = 0;
   for (Eigen::Index f = 0; f < areas.size(); ++f) {
-    double a = areas[f];
+    double a = double_areas ? face_area_double(mesh, f) : areas[f];
     if (weighted) {
       const float w = (*face_weights)[static_cast<size_t>(f)];
       SPA_CHECK(std::isfinite(w) && w >= 0, "{}: face weight {} of face {} is not finite and >= 0", who, w, f);
       a *= w;
     }
+    if (face_mass) (*face_mass)[static_cast<size_t>(f)] = a;
     cdf[static_cast<size_t>(f)] = (total += a);
   }
   SPA_CHECK(total > 0 && std::isfinite(total), "{}: the mesh has total area {} (all faces degenerate)", who, total);
@@ -60,13 +72,12 @@ void draw(const std::vector<double>& cdf, int64_t n, Rng& rng, SurfaceSamples& s
 // with). Mt64: 53-bit uniforms, upper bound, zero-area faces skipped, positions in double (set
 // here; evaluate_samples is not called for them). Mt64StdReal: std::uniform_real_distribution,
 // lower bound, positions as float(1 - r1) a + float(r1 (1 - r2)) b + float(r1 r2) c.
-void draw_mt(const Mesh& mesh, const std::vector<double>& cdf, int64_t n, uint64_t seed, SampleStream stream,
-             SurfaceSamples& s, MatX3f* points) {
+void draw_mt(const Mesh& mesh, const std::vector<double>& cdf, const std::vector<double>& mass, int64_t n,
+             uint64_t seed, SampleStream stream, SurfaceSamples& s, MatX3f* points) {
   const MatX3f& V = mesh.vertices;
   const MatX3i& F = mesh.faces;
   const int64_t nf = F.rows();
   const double total = cdf.back();
-  const VecXf areas = stream == SampleStream::Mt64 ? face_areas(V, F) : VecXf();
   std::mt19937_64 rng(seed);
   std::uniform_real_distribution<double> U(0, 1);
   auto uniform = [&] {
@@ -81,7 +92,7 @@ void draw_mt(const Mesh& mesh, const std::vector<double>& cdf, int64_t n, uint64
     int64_t f;
     if (stream == SampleStream::Mt64) {
       f = std::min<int64_t>(std::upper_bound(cdf.begin(), cdf.end(), r) - cdf.begin(), nf - 1);
-      while (areas[f] <= 0 && f > 0) --f;  // r fell on a zero-area face's (empty) interval edge
+      while (mass[f] <= 0 && f > 0) --f;  // r fell on a zero-area face's (empty) interval edge
     } else {
       f = std::min<int64_t>(nf - 1, std::lower_bound(cdf.begin(), cdf.end(), r) - cdf.begin());
     }
@@ -160,7 +171,8 @@ void evaluate_samples(const Mesh& mesh, SurfaceSamples& s) {
 
 SurfaceSamples sample_surface(const Mesh& mesh, int64_t n, uint64_t seed, const SampleOptions& o) {
   SPA_CHECK(n >= 0, "sample_surface: n = {} must be non-negative", n);
-  const std::vector<double> cdf = area_cdf(mesh, "sample_surface", &o.face_weights);
+  std::vector<double> mass;
+  const std::vector<double> cdf = area_cdf(mesh, "sample_surface", &o.face_weights, o.double_areas, &mass);
   SurfaceSamples s;
   if (o.stream == SampleStream::Spa) {
     Rng rng(seed, 1);
@@ -168,7 +180,7 @@ SurfaceSamples sample_surface(const Mesh& mesh, int64_t n, uint64_t seed, const 
     evaluate_samples(mesh, s);
   } else {
     MatX3f points;
-    draw_mt(mesh, cdf, n, seed, o.stream, s, &points);
+    draw_mt(mesh, cdf, mass, n, seed, o.stream, s, &points);
     evaluate_samples(mesh, s);  // normals and colours
     s.points = std::move(points);
   }

@@ -9,6 +9,7 @@
 
 #include "spa/core/error.h"
 #include "spa/geometry/embree_scene.h"
+#include "spa/geometry/surface_distance.h"
 #include "spa/render/text.h"
 
 namespace spa::render {
@@ -101,12 +102,6 @@ void check_options(const RenderOptions& o) {
   SPA_CHECK(o.ambient >= 0 && o.ambient <= 1, "render: ambient must be in [0, 1], got {}", o.ambient);
 }
 
-Eigen::AlignedBox3f bounds(const MatX3f& v) {
-  Eigen::AlignedBox3f b;
-  for (int64_t i = 0; i < v.rows(); ++i) b.extend(Eigen::Vector3f(v.row(i)));
-  return b;
-}
-
 Eigen::Vector3f label_rgb(const VecXi& labels, int64_t i) { return rgb01(label_color(labels[i])); }
 Eigen::Vector3f vertex_rgb(const MatX3u8& colors, int64_t i) {
   return Eigen::Vector3f(colors(i, 0), colors(i, 1), colors(i, 2)) / 255.0f;
@@ -154,7 +149,7 @@ Image render_mesh(const Mesh& mesh, const RenderOptions& o) {
   }
   const MatX3f N = mesh.has_normals() ? mesh.normals : per_vertex_normals(mesh.vertices, mesh.faces);
   const geometry::EmbreeScene scene = geometry::EmbreeScene::triangles(mesh.vertices, mesh.faces);
-  const Eigen::AlignedBox3f box = o.frame_box.isEmpty() ? bounds(mesh.vertices) : o.frame_box;
+  const Eigen::AlignedBox3f box = o.frame_box.isEmpty() ? geometry::vertex_box(mesh.vertices) : o.frame_box;
   const Camera cam = render_camera(box, o);
   const MatX3i& F = mesh.faces;
   const MatX3i& UF = mesh.face_uvs.rows() ? mesh.face_uvs : mesh.faces;
@@ -204,7 +199,7 @@ Image render_points(const Mesh& points, const RenderOptions& o) {
             "render_points: colour mode 'labels' needs per-point labels, but there are {} labels for {} points",
             cloud.labels.rows(), P);
   if (mode == ColorMode::Vertex && !cloud.has_colors()) mode = ColorMode::Grey;
-  Eigen::AlignedBox3f box = bounds(cloud.vertices);
+  Eigen::AlignedBox3f box = geometry::vertex_box(cloud.vertices);
   float r = o.point_radius;
   if (r <= 0) {
     // Spheres about as wide as the mean spacing of N points spread over a surface of roughly
@@ -248,7 +243,7 @@ Image render_turntable(const Mesh& m, int n, int columns, const RenderOptions& o
   // gets the same scale, so the sheet reads as one object turning.
   RenderOptions view = o;
   if (view.frame_box.isEmpty()) {
-    const Eigen::AlignedBox3f b = bounds(m.vertices);
+    const Eigen::AlignedBox3f b = geometry::vertex_box(m.vertices);
     const Eigen::Vector3f c = b.center();
     float rad = 0;
     for (int64_t i = 0; i < m.num_vertices(); ++i)

@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "spa/body/parts.h"
 #include "spa/synth/synthetic_model.h"
 
 namespace spa::synth::bodygen {
@@ -17,7 +18,7 @@ constexpr int kJoints = 55;
 // SMPL-X joint parents (docs/SMPLX.md).
 const std::vector<int>& smplx_parents();
 // The joint at the mirror position (left <-> right; midline joints map to themselves).
-int mirror_joint(int j);
+using body::mirror_joint;
 
 enum class PrimKind { RoundCone, Ellipsoid, RoundBox };
 

@@ -16,17 +16,6 @@ const std::vector<int>& smplx_parents() {
   return p;
 }
 
-int mirror_joint(int j) {
-  static const int pairs[][2] = {{1, 2}, {4, 5}, {7, 8}, {10, 11}, {13, 14}, {16, 17}, {18, 19}, {20, 21}, {23, 24}};
-  for (const auto& pr : pairs) {
-    if (j == pr[0]) return pr[1];
-    if (j == pr[1]) return pr[0];
-  }
-  if (j >= 25 && j < 40) return j + 15;
-  if (j >= 40 && j < 55) return j - 15;
-  return j;
-}
-
 double Rng::normal() {
   double u1 = std::max(uniform(), 1e-300), u2 = uniform();
   return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * M_PI * u2);

@@ -26,7 +26,8 @@ struct SurfaceSamples {
 enum class SampleStream {
   Spa,         // spa::Rng (core/rng.h), stream 1; no std:: distributions, so the same on every
                // standard library. Training scans, data and synth.
-  Mt64,        // std::mt19937_64 with 53-bit uniforms, positions in double: eval::compare_meshes.
+  Mt64,        // std::mt19937_64 with 53-bit uniforms, positions in double: eval::compare_meshes and
+               // (with double_areas) avatar::semantic_samples.
   Mt64StdReal  // std::mt19937_64 through std::uniform_real_distribution: geometry::compare_surfaces
                // (the mesh benchmarks) and synth::sample_mesh_surface.
 };
@@ -36,6 +37,7 @@ struct SampleOptions {
   // denser samples where a region needs them (data::region_face_weights). Empty: area only.
   std::vector<float> face_weights;
   SampleStream stream = SampleStream::Spa;
+  bool double_areas = false;  // face areas in double arithmetic instead of face_areas()' float
   SampleOptions() = default;
   SampleOptions(std::vector<float> weights) : face_weights(std::move(weights)) {}  // NOLINT: implicit on purpose
   SampleOptions(SampleStream s) : stream(s) {}                                      // NOLINT: implicit on purpose
