@@ -29,13 +29,6 @@ MatXf to_matxf(const torch::Tensor& t) {
   return m;
 }
 
-MatX3f rows3(const torch::Tensor& t) {
-  const torch::Tensor c = t.detach().to(torch::kCPU, torch::kFloat).contiguous().view({-1, 3});
-  MatX3f m(c.size(0), 3);
-  std::memcpy(m.data(), c.data_ptr<float>(), sizeof(float) * static_cast<size_t>(c.numel()));
-  return m;
-}
-
 // [55,12]: the top 3 rows of every A_j, row-major, so that [V,55] x [55,12] gives each vertex's
 // blended 3x4 transform.
 MatXf flat_transforms(const torch::Tensor& A) {
@@ -130,8 +123,8 @@ ClothedTemplate build_clothed_template(const body::SmplxModel& model, const torc
   body::SmplxParams rest_params = body::SmplxParams::zeros(1, betas.size(1), model.num_expression());
   rest_params.betas = betas.to(torch::kFloat).reshape({1, -1});
   const body::SmplxOutput rest_out = model.forward(rest_params);
-  const MatX3f v_shaped = rows3(rest_out.v_shaped[0]);
-  t.rest_joints = rows3(rest_out.rest_joints[0]);
+  const MatX3f v_shaped = to_matx3f(rest_out.v_shaped[0]);
+  t.rest_joints = to_matx3f(rest_out.rest_joints[0]);
   const MatXf W0 = to_matxf(model.lbs_weights());
   const torch::Tensor f64 = model.faces().to(torch::kCPU, torch::kInt).contiguous();
   MatX3i F0(f64.size(0), 3);
@@ -374,7 +367,7 @@ ClothedTemplate build_clothed_template(const body::SmplxModel& model, const torc
 MatX3f pose_clothed(const ClothedTemplate& t, const body::SmplxOutput& out, const float* bp,
                     const Eigen::Vector3f& transl) {
   SPA_CHECK(out.vertices.dim() == 3 && out.vertices.size(0) == 1, "pose_clothed: expected a B = 1 forward pass");
-  const MatX3f P = rows3(out.vertices[0]);
+  const MatX3f P = to_matx3f(out.vertices[0]);
   const Refined& R = t.refined;
   if (t.options.outfit == "none") return R.apply(P);  // exactly on the posed body surface
   const MatXf A = flat_transforms(out.A[0]);                  // [55,12]
