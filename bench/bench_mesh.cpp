@@ -14,6 +14,7 @@
 #include "spa/cli/cli_util.h"
 #include "spa/core/log.h"
 #include "spa/core/stopwatch.h"
+#include "spa/geometry/surface_distance.h"
 #include "spa/geometry/surface_sampling.h"
 #include "spa/data/xhumans.h"
 #include "spa/io/mesh_io.h"
