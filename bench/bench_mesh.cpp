@@ -7,19 +7,27 @@
 #include <fmt/format.h>
 
 #include <cstdio>
+#include <memory>
 #include <optional>
+#include <utility>
 
 #include "bench_suites.h"
 #include "bench_util.h"
+#include "spa/body/smplx_model.h"
 #include "spa/cli/cli_util.h"
+#include "spa/core/error.h"
 #include "spa/core/log.h"
 #include "spa/core/stopwatch.h"
+#include "spa/core/torch_eigen.h"
 #include "spa/data/sampling.h"
 #include "spa/data/xhumans.h"
+#include "spa/eval/surface_metrics.h"
+#include "spa/geometry/knn.h"
 #include "spa/io/mesh_io.h"
 #include "spa/mesh/analytic_shapes.h"
 #include "spa/mesh/mesh_checks.h"
 #include "spa/mesh/mesher.h"
+#include "spa/mesh/thin_shells.h"
 #include "spa/pipeline/composite_avatar.h"
 
 namespace spa::bench {
@@ -29,7 +37,38 @@ struct Case {
   std::string name;
   MatX3f points, normals;
   Mesh gt;
+  double voxel_size = 0;  // > 0: ours at this voxel (a garment meshed at a whole body's voxel)
+  // Where the distance sits (issue #16): regions of space, by the frame's posed body.
+  std::vector<std::pair<std::string, eval::SampleMask>> regions;
 };
+
+// Regions of a scan frame by its posed SMPL-X body: hands, head (hair), feet (soles), and what
+// lies more than 3 cm from the body (loose garments, a hair bun).
+std::vector<std::pair<std::string, eval::SampleMask>> body_regions(const body::SmplxModel& model,
+                                                                   const body::SmplxParams& params) {
+  torch::NoGradGuard no_grad;
+  const MatX3f body = to_matx3f(model.forward(params).vertices[0]);
+  const int64_t V = body.rows();
+  std::vector<bool> hands(V, false), head(V, false), feet(V, false);
+  for (int v : model.hand_vertex_ids()) hands[v] = true;
+  const auto& parts = model.vertex_parts();
+  const torch::Tensor joint = model.lbs_weights().argmax(1).contiguous();
+  const int64_t* jv = joint.data_ptr<int64_t>();
+  for (int64_t v = 0; v < V; ++v) {
+    head[v] = parts[v] == 0;
+    feet[v] = jv[v] == 7 || jv[v] == 8 || jv[v] == 10 || jv[v] == 11;  // ankles and feet
+  }
+  auto tree = std::make_shared<geometry::KdTree>(body);
+  eval::SampleMask far = [tree](const Eigen::Vector3f& x) {
+    float d2 = 0;
+    tree->nearest(x.data(), &d2);
+    return d2 > 0.03f * 0.03f;
+  };
+  return {{"hands", eval::nearest_vertex_mask(body, hands)},
+          {"head (hair)", eval::nearest_vertex_mask(body, head)},
+          {"feet (soles)", eval::nearest_vertex_mask(body, feet)},
+          {"over 3 cm from the body (loose garment, hair)", far}};
+}
 
 struct Run {
   std::string label;
@@ -54,7 +93,9 @@ void run_case(const Case& c, const std::vector<Run>& runs, int64_t metric_sample
     row.label = r.label;
     std::vector<double> times;
     for (int i = 0; i < std::max(1, r.reps); ++i) {
-      row.m = mesh::reconstruct_surface(c.points, c.normals, r.options, &row.stats);
+      mesh::MesherOptions options = r.options;
+      if (c.voxel_size > 0 && options.name != "open3d" && options.voxel_size == 0) options.voxel_size = c.voxel_size;
+      row.m = mesh::reconstruct_surface(c.points, c.normals, options, &row.stats);
       times.push_back(row.stats.seconds);
     }
     std::sort(times.begin(), times.end());
@@ -78,6 +119,30 @@ void run_case(const Case& c, const std::vector<Run>& runs, int64_t metric_sample
                                                             r.topo.boundary_edges, r.topo.nonmanifold_edges),
            std::to_string(r.topo.components)});
   t.print();
+  if (!c.regions.empty()) {
+    // Both directions per region (20,000 samples a mesh): pred -> gt is what a mesher adds that
+    // is not there, gt -> pred what it misses.
+    eval::MetricOptions mo;
+    mo.samples = 20000;
+    Table rt({"region", "mesher", "pred->gt mm", "gt->pred mm", "CD mm", "CD / d9"});
+    for (const auto& [name, mask] : c.regions) {
+      std::vector<eval::SurfaceMetrics> ms;
+      for (const auto& r : rows) {
+        try {
+          ms.push_back(eval::compare_meshes(r.m, c.gt, mo, &mask));
+        } catch (const Error&) {
+          ms.push_back({});  // no samples in this region
+        }
+      }
+      const double ref_cd = ms[static_cast<size_t>(ref - rows.data())].cd_mm;
+      for (size_t i = 0; i < rows.size(); ++i)
+        rt.add({i ? "" : name, rows[i].label, fmt::format("{:.3f}", ms[i].cd_pred_to_gt_mm),
+                fmt::format("{:.3f}", ms[i].cd_gt_to_pred_mm), fmt::format("{:.3f}", ms[i].cd_mm),
+                ref_cd > 0 ? fmt::format("{:.3f}", ms[i].cd_mm / ref_cd) : "-"});
+    }
+    std::printf("\nWhere the distance sits (regions by the frame's posed body, both directions):\n\n");
+    rt.print();
+  }
   for (const auto& r : rows) {
     std::string stages;
     for (const auto& [k, v] : r.stats.stage_seconds) stages += fmt::format(" {} {:.3f},", k, v);
@@ -85,6 +150,9 @@ void run_case(const Case& c, const std::vector<Run>& runs, int64_t metric_sample
     if (r.stats.grid[0])
       std::printf(" grid %dx%dx%d, voxel %.2f mm%s", r.stats.grid[0], r.stats.grid[1], r.stats.grid[2],
                   1e3 * r.stats.voxel_size, r.stats.projected ? ", projected onto the points" : "");
+    if (r.stats.thickened_points)
+      std::printf(", %ld points of thin sheets thickened (thinnest %.2f mm)", long(r.stats.thickened_points),
+                  1e3 * r.stats.thinnest_sheet);
     std::printf("\n");
   }
   // The physical floor: what any mesher pays to read these points and write its mesh (binary PLY,
@@ -134,7 +202,9 @@ mesh::MesherOptions parse_variant(const std::string& text) {
     else if (key == "sigma") o.sigma_voxels = x;
     else if (key == "project") o.project_to_points = static_cast<int>(x);
     else if (key == "density") o.density_weights = x != 0;
-    else SPA_THROW("bench mesh --ours '{}': unknown key '{}'; valid: res, voxel_mm, sigma, project, density", text, key);
+    else if (key == "shell") o.shell_voxels = x;
+    else SPA_THROW("bench mesh --ours '{}': unknown key '{}'; valid: res, voxel_mm, sigma, project, density, shell", text,
+                   key);
     start = end + 1;
   }
   return o;
@@ -152,7 +222,8 @@ int bench_mesh(const Args& args) {
   std::vector<int> sweep;
   std::vector<double> sigmas;
   std::vector<std::string> variants;
-  bool skip_open3d = false;
+  bool skip_open3d = false, thin = false;
+  std::vector<int> depths = {8, 9};
   std::string subject_dir, avatar_dir, model_path;
   int frame = 0;
   app.add_option("--n", n, "points sampled from each synthetic ground truth")->capture_default_str();
@@ -162,8 +233,10 @@ int bench_mesh(const Args& args) {
   app.add_option("--sigma", sigmas, "also run ours with these Gaussian widths (voxels)");
   app.add_option("--ours", variants,
                  "also run ours with these settings combined, e.g. 'res=384,sigma=0.5,project=0' (keys: res, "
-                 "voxel_mm, sigma, project, density)");
+                 "voxel_mm, sigma, project, density, shell)");
   app.add_flag("--no-open3d", skip_open3d, "skip Open3D (design sweeps); ratios are then against the last row");
+  app.add_option("--depths", depths, "Open3D octree depths to run, e.g. 9,10,11")->delimiter(',')->capture_default_str();
+  app.add_flag("--thin", thin, "also: a 3 mm sheet and a 3 mm fluted skirt (exact meshes) at whole-body voxels");
   app.add_option("--subject", subject_dir, "also: points sampled on a test scan of this subject (X-Humans layout)");
   app.add_option("--avatar", avatar_dir, "also: this avatar's posed points at that frame (needs --subject)");
   app.add_option("--model", model_path, "SMPL-X model (default: the avatar's; needed with --subject alone)");
@@ -183,6 +256,23 @@ int bench_mesh(const Args& args) {
     mesh::sample_mesh_surface(c.gt, n, 11, &c.points, &c.normals);
     cases.push_back(std::move(c));
   }
+  if (thin) {
+    // Whole-body density: ~6 mm spacing, so ours picks the 4 mm voxel it uses on a 1.8 m body.
+    Case sheet;
+    sheet.name = "thin sheet 30 x 30 cm, 3 mm thick (exact box mesh), whole-body density (~6 mm spacing), ours at a "
+                 "whole body's 4 mm voxel";
+    sheet.voxel_size = 0.004;
+    sheet.gt = mesh::make_thin_sheet(0.3, 0.3, 0.003, 0.01);
+    mesh::sample_mesh_surface(sheet.gt, 5000, 11, &sheet.points, &sheet.normals);
+    cases.push_back(std::move(sheet));
+    Case skirt;
+    skirt.name = "fluted skirt, 3 mm walls, hem radius 30 cm (exact mesh), whole-body density (~6 mm spacing), ours "
+                 "at a whole body's 4 mm voxel";
+    skirt.voxel_size = 0.004;
+    skirt.gt = mesh::make_fluted_skirt();
+    mesh::sample_mesh_surface(skirt.gt, 45000, 11, &skirt.points, &skirt.normals);
+    cases.push_back(std::move(skirt));
+  }
   if (!subject_dir.empty()) {
     std::optional<pipeline::CompositeAvatar> avatar;
     if (!avatar_dir.empty()) avatar = pipeline::load_avatar_any(avatar_dir);
@@ -201,6 +291,8 @@ int bench_mesh(const Args& args) {
     scan.points = samples.points;
     scan.normals = samples.normals;
     scan.gt = gt;
+    const auto regions = body_regions(model, f.params);
+    scan.regions = regions;
     cases.push_back(std::move(scan));
     if (avatar) {
       torch::NoGradGuard no_grad;
@@ -211,11 +303,17 @@ int bench_mesh(const Args& args) {
       a.points = posed.points;
       a.normals = posed.normals;
       a.gt = gt;
+      a.regions = regions;
       cases.push_back(std::move(a));
     }
   }
   std::vector<Run> runs;
   runs.push_back({"ours (spectral, auto)", {}, reps});
+  {
+    Run x{"ours, no thin-shell step", {}, reps};
+    x.options.shell_voxels = 0;
+    runs.push_back(x);
+  }
   for (int r : sweep) {
     Run x{fmt::format("ours res {}", r), {}, reps};
     x.options.resolution = r;
@@ -228,7 +326,7 @@ int bench_mesh(const Args& args) {
   }
   for (const std::string& v : variants) runs.push_back({"ours " + v, parse_variant(v), reps});
   if (!skip_open3d)
-    for (int depth : {8, 9}) {
+    for (int depth : depths) {
       Run x{fmt::format("open3d depth {}", depth), {}, 1};
       x.options.name = "open3d";
       x.options.depth = depth;

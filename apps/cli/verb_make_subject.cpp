@@ -29,6 +29,10 @@ int verb_make_subject(const Args& args) {
   app.add_option("--atlas", o.atlas_size, "minimum texture atlas size in texels")->capture_default_str();
   app.add_option("--noise", o.noise_mm, "scanner noise along the normals, standard deviation in mm")->capture_default_str();
   app.add_option("--holes", o.holes, "small holes (3 cm) per scan")->capture_default_str();
+  app.add_flag("--capture", o.capture,
+               "real-capture scans: occlusion holes (48-camera rig), debris, non-manifold fins, chart seams, "
+               "shuffled vertex order");
+  app.add_option("--debris", o.debris, "with --capture: floating triangles and fins per scan")->capture_default_str();
   app.add_option("--formats", o.formats, "mesh folders to write: any of pkl, ply, obj")->capture_default_str();
   app.add_option("--gender", o.gender, "written to gender.txt")->capture_default_str();
   app.add_option("--amplitude", o.pose_amplitude, "scale of the motion (0 = relaxed A-pose)")->capture_default_str();

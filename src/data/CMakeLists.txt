@@ -8,6 +8,7 @@ target_sources(spa_core PRIVATE
   ${CMAKE_CURRENT_SOURCE_DIR}/refine_mesh.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/regions.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/sampling.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/scan_capture.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/smplx_regions.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/synthetic_subject.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/xhumans.cpp

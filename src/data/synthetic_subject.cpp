@@ -6,6 +6,7 @@
 
 #include "atlas.h"
 #include "clothing.h"
+#include "scan_capture.h"
 #include "spa/body/params_io.h"
 #include "spa/core/error.h"
 #include "spa/core/json.h"
@@ -121,7 +122,8 @@ void make_subject(const body::SmplxModel& model, const fs::path& model_path, con
             "make_subject: need at least one take (train_takes = {}, test_takes = {})", o.train_takes, o.test_takes);
   SPA_CHECK(o.frames >= 1 && o.test_frames >= 1, "make_subject: frames ({}) and test_frames ({}) must be >= 1", o.frames,
             o.test_frames);
-  SPA_CHECK(o.noise_mm >= 0 && o.holes >= 0, "make_subject: noise ({} mm) and holes ({}) must be >= 0", o.noise_mm, o.holes);
+  SPA_CHECK(o.noise_mm >= 0 && o.holes >= 0 && o.debris >= 0,
+            "make_subject: noise ({} mm), holes ({}) and debris ({}) must be >= 0", o.noise_mm, o.holes, o.debris);
   const std::vector<std::string> formats = split_csv(o.formats);
   SPA_CHECK(!formats.empty(), "make_subject: no mesh formats given (use any of pkl, ply, obj)");
   bool want_pkl = false, want_ply = false, want_obj = false;
@@ -159,6 +161,13 @@ void make_subject(const body::SmplxModel& model, const fs::path& model_path, con
   const torch::Tensor body_faces_t = model.faces().to(torch::kCPU, torch::kInt).contiguous();
   MatX3i body_faces(body_faces_t.size(0), 3);
   std::memcpy(body_faces.data(), body_faces_t.data_ptr<int32_t>(), sizeof(int32_t) * static_cast<size_t>(body_faces_t.numel()));
+  // Capture scans keep the skirt's inside, which a rig sees in part and X-Humans scans carry.
+  std::vector<char> skirt_faces(static_cast<size_t>(tpl.faces.rows()), 0);
+  for (int64_t fi = 0; fi < tpl.faces.rows(); ++fi) {
+    bool all = true;
+    for (int kk = 0; kk < 3; ++kk) all = all && tpl.material[static_cast<size_t>(tpl.faces(fi, kk))] == detail::Skirt;
+    skirt_faces[static_cast<size_t>(fi)] = all;
+  }
   // The lowest rest point: every frame is lifted so that its lowest body point stands there.
   const float floor_y = tpl.skin_floor_y;
 
@@ -213,6 +222,10 @@ void make_subject(const body::SmplxModel& model, const fs::path& model_path, con
             for (int kk = 0; kk < 3; ++kk)
               if ((posed.row(tpl.faces(fi, kk)) - centre).norm() < 0.03f) keep[static_cast<size_t>(fi)] = 0;
         }
+        if (o.capture) {
+          const std::vector<char> seen = detail::visible_faces(posed, tpl.faces, skirt_faces);
+          for (size_t fi = 0; fi < keep.size(); ++fi) keep[fi] = keep[fi] && seen[fi];
+        }
         Mesh scan;
         std::vector<int> remap, kept;
         compact(tpl.faces, keep, posed.rows(), scan.faces, remap, kept);
@@ -232,6 +245,11 @@ void make_subject(const body::SmplxModel& model, const fs::path& model_path, con
           for (int64_t v = 0; v < nv; ++v)
             scan.vertices.row(v) += static_cast<float>(o.noise_mm * 1e-3 * frame_rng.normal()) * scan.normals.row(v);
           scan.normals = per_vertex_normals(scan.vertices, scan.faces);
+        }
+        if (o.capture) {
+          detail::split_chart_seams(&scan);
+          detail::add_debris(o.debris, frame_rng, &scan, &kept);
+          detail::shuffle_order(frame_rng, &scan, &kept);
         }
         if (want_ply) {
           Mesh ply = scan;
@@ -310,6 +328,8 @@ void make_subject(const body::SmplxModel& model, const fs::path& model_path, con
   meta["atlas_size"] = texture.width;
   meta["noise_mm"] = o.noise_mm;
   meta["holes"] = o.holes;
+  meta["capture"] = o.capture;
+  if (o.capture) meta["debris"] = o.debris;
   meta["fps"] = o.fps;
   meta["formats"] = o.formats;
   meta["betas"] = betas_v;

@@ -5,6 +5,8 @@ target_sources(spa_core PRIVATE
   mesher.cpp
   spectral_poisson.cpp
   point_projection.cpp
+  shell_thickening.cpp
+  thin_shells.cpp
   analytic_shapes.cpp
   open3d_loader.cpp
 )

@@ -13,6 +13,7 @@
 #include "spa/mesh/marching_cubes.h"
 #include "spa/mesh/open3d_plugin.h"
 #include "spa/mesh/point_projection.h"
+#include "spa/mesh/shell_thickening.h"
 #include "spa/mesh/spectral_poisson.h"
 
 namespace spa::mesh {
@@ -153,27 +154,52 @@ int drop_far_components(const MatX3f& points, const MatX3f& normals, double cell
 Mesh spectral(const MatX3f& points, const MatX3f& normals, const MesherOptions& o, MesherStats* st) {
   SPA_CHECK(o.project_to_points >= -1 && o.project_to_points <= 1,
             "reconstruct_surface: project_to_points {} must be -1 (auto), 0 or 1", o.project_to_points);
+  SPA_CHECK(o.shell_voxels >= 0, "reconstruct_surface: shell_voxels {} must be >= 0", o.shell_voxels);
   SpectralOptions so;
   so.voxel_size = o.voxel_size;
   so.resolution = o.resolution;
   so.sigma_voxels = o.sigma_voxels;
   so.density_weights = o.density_weights;
-  SpectralField field = spectral_poisson_field(points, normals, so);
+  // Thin sheets (a skirt thinner than two voxels) cancel in the solve: push their two sides apart
+  // first, bring the vertices back after marching cubes.
+  ShellThickening thick;
+  const MatX3f* solve_points = &points;
+  double t = now_s();
+  if (o.shell_voxels > 0) {
+    const auto [h, spacing] = spectral_voxel_and_spacing(points, so);
+    so.spacing = spacing;
+    ShellThickeningOptions to;
+    to.target = o.shell_voxels * h;
+    to.lateral = std::max(1.5 * spacing, h);
+    to.smoothing = std::max(2 * spacing, 1.5 * h);
+    thick = thicken_thin_shells(points, normals, to);
+    st->thickened_points = thick.thin_points;
+    st->thinnest_sheet = thick.min_thickness;
+    if (thick.thin_points > 0) solve_points = &thick.points;
+  }
+  st->stage_seconds["thin_shells"] = now_s() - t;
+  SpectralField field = spectral_poisson_field(*solve_points, normals, so);
   st->stage_seconds["splat"] = field.splat_s;
   st->stage_seconds["fft"] = field.fft_s;
   st->stage_seconds["solve"] = field.solve_s;
   for (int d = 0; d < 3; ++d) st->grid[d] = field.view.dims[d];
   st->voxel_size = field.view.h;
   Mesh m;
-  double t = now_s();
+  t = now_s();
   marching_cubes(field.view, field.iso, &m.vertices, &m.faces);
   st->stage_seconds["marching_cubes"] = now_s() - t;
   field.storage.reset();
   t = now_s();
   if (o.drop_far_components)
-    st->removed_components = drop_far_components(points, normals, std::max(4 * field.view.h, 2 * field.spacing),
+    st->removed_components = drop_far_components(*solve_points, normals, std::max(4 * field.view.h, 2 * field.spacing),
                                                  field.view.h, o.min_component_fraction, o.min_component_points, &m);
   st->stage_seconds["components"] = now_s() - t;
+  if (thick.thin_points > 0 && m.num_faces() > 0) {
+    t = now_s();
+    m.normals = per_vertex_normals(m.vertices, m.faces);
+    undo_thickening(thick, normals, std::max(field.spacing, field.view.h), &m);
+    st->stage_seconds["thin_shells"] += now_s() - t;
+  }
   // Sparse points (spacing above the voxel): the unscreened solve has smoothed the surface off
   // them, so pull the vertices back (what screening does in Kazhdan 2013). Dense points already
   // pin the level set; projecting them measured neutral at +25 % time (BENCHMARKS "mesh").
@@ -191,9 +217,10 @@ Mesh spectral(const MatX3f& points, const MatX3f& normals, const MesherOptions& 
   }
   if (o.verbose)
     log::info("spectral mesher: grid {}x{}x{}, voxel {:.2f} mm, sigma {:.2f} voxels, spacing {:.2f} mm, {} far "
-              "components dropped, {}",
+              "components dropped, {} points of thin sheets (thinnest {:.2f} mm) thickened, {}",
               st->grid[0], st->grid[1], st->grid[2], 1e3 * field.view.h, field.sigma_voxels, 1e3 * field.spacing,
-              st->removed_components, project ? "projected onto the points" : "not projected");
+              st->removed_components, st->thickened_points, 1e3 * st->thinnest_sheet,
+              project ? "projected onto the points" : "not projected");
   return m;
 }
 

@@ -106,6 +106,20 @@ double mean_point_spacing(const MatX3f& points, int max_queries) {
   return used ? sum / used : 0;
 }
 
+std::pair<double, double> spectral_voxel_and_spacing(const MatX3f& points, const SpectralOptions& opt) {
+  const double L = (points.colwise().maxCoeff() - points.colwise().minCoeff()).cast<double>().maxCoeff();
+  const double measured = opt.spacing > 0 ? opt.spacing : mean_point_spacing(points);
+  const double spacing = measured > 0 ? measured : L / std::sqrt(double(points.rows()));
+  // Voxel: fine enough for thin parts (fingers ~1.5 cm), at most 448 cells along the box; auto
+  // ties it to the point spacing. Sparse points (spacing > voxel) get their detail back from the
+  // vertex projection (mesher.cpp), so the Gaussian stays narrow and only a very coarse grid
+  // (the L/96 cap) widens it to bridge the gaps (BENCHMARKS "mesh" has the sweeps).
+  double h = opt.voxel_size;
+  if (h <= 0 && opt.resolution > 0) h = L / opt.resolution;
+  if (h <= 0) h = std::clamp(0.6 * spacing, L / 448.0, L / 96.0);
+  return {h, measured};
+}
+
 SpectralField spectral_poisson_field(const MatX3f& points, const MatX3f& normals, const SpectralOptions& opt) {
   SpectralField out;
   const int64_t N = points.rows();
@@ -114,16 +128,9 @@ SpectralField spectral_poisson_field(const MatX3f& points, const MatX3f& normals
   Eigen::Vector3d hi = points.colwise().maxCoeff().cast<double>().transpose();
   const Eigen::Vector3d ext = hi - lo;
   const double L = ext.maxCoeff();
-  out.spacing = mean_point_spacing(points);
+  const auto [h, measured] = spectral_voxel_and_spacing(points, opt);
+  out.spacing = measured;
   const double spacing = out.spacing > 0 ? out.spacing : L / std::sqrt(double(N));
-
-  // Voxel: fine enough for thin parts (fingers ~1.5 cm), at most 448 cells along the box; auto
-  // ties it to the point spacing. Sparse points (spacing > voxel) get their detail back from the
-  // vertex projection (mesher.cpp), so the Gaussian stays narrow and only a very coarse grid
-  // (the L/96 cap) widens it to bridge the gaps (BENCHMARKS "mesh" has the sweeps).
-  double h = opt.voxel_size;
-  if (h <= 0 && opt.resolution > 0) h = L / opt.resolution;
-  if (h <= 0) h = std::clamp(0.6 * spacing, L / 448.0, L / 96.0);
   double sigma = opt.sigma_voxels;
   if (sigma < 0) sigma = std::clamp(0.3 * spacing / h, 0.5, 3.0);
   out.sigma_voxels = sigma;

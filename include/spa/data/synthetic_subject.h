@@ -21,6 +21,11 @@ struct SubjectOptions {
   int atlas_size = 1024;    // minimum texture atlas size (grows with the face count)
   double noise_mm = 0;      // Gaussian scanner noise along the normals (standard deviation)
   int holes = 0;            // small holes (3 cm discs) cut per scan, away from hands and face
+  bool capture = false;     // real-capture artefacts: faces no camera of a 48-camera rig sees are cut
+                            // (under the arms, soles; the skirt's inside is kept), `debris` floating
+                            // triangles and non-manifold fins, vertices duplicated along texture-chart
+                            // seams, and a vertex / face order unrelated to the body's
+  int debris = 30;          // with capture: floating triangles and as many fins per scan
   double fps = 30;
   double pose_amplitude = 1.0;
   std::string formats = "pkl,ply";  // any of pkl, ply, obj (meshes_obj: OBJ + MTL + JPEG atlas)

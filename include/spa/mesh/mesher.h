@@ -34,6 +34,9 @@ struct MesherOptions {
   bool density_weights = true;    // weight each normal by the local area per point (uneven sampling)
   int project_to_points = -1;     // move the vertices onto the points' APSS surface (spa/mesh/point_projection.h):
                                   // -1 auto (when the points are sparser than the voxels), 0 off, 1 on
+  double shell_voxels = 2.5;      // sheets thinner than this many voxels (opposed normals behind a point) are
+                                  // thickened before the solve and thinned back after (spa/mesh/shell_thickening.h);
+                                  // 0 = off
 };
 
 struct MesherStats {
@@ -44,6 +47,8 @@ struct MesherStats {
   double voxel_size = 0;                         // spectral: metres
   int removed_components = 0;                    // spectral: far components dropped
   bool projected = false;                        // spectral: vertices were projected onto the points
+  int64_t thickened_points = 0;                  // spectral: points of thin sheets pushed apart
+  double thinnest_sheet = 0;                     // spectral: thinnest sheet found, metres (0 = none)
 };
 
 // points [N,3], normals [N,3] (outward; need not be unit length, must be non-zero). Throws spa::Error

@@ -12,6 +12,7 @@
 #include <array>
 #include <cstdint>
 #include <memory>
+#include <utility>
 
 #include "spa/core/types.h"
 #include "spa/mesh/marching_cubes.h"
@@ -24,7 +25,11 @@ struct SpectralOptions {
   double sigma_voxels = -1;    // spatial std of the spectral Gaussian in voxels; < 0 = auto
   int padding = 0;             // empty cells on each side (periodic grid); 0 = auto
   bool density_weights = true; // scale each normal by the area it represents (uneven sampling)
+  double spacing = 0;          // mean point spacing if already known (metres); 0 = estimate
 };
+
+// The voxel size (metres) and the point spacing spectral_poisson_field uses for these points.
+std::pair<double, double> spectral_voxel_and_spacing(const MatX3f& points, const SpectralOptions& options);
 
 struct SpectralField {
   std::shared_ptr<float> storage;     // FFTW-aligned, in-place layout (last dim padded)
