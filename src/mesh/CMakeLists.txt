@@ -5,6 +5,7 @@ target_sources(spa_core PRIVATE
   mesher.cpp
   spectral_poisson.cpp
   point_projection.cpp
+  shell_thickening.cpp
   open3d_loader.cpp
 )
 # Last place the loader looks for libspa_open3d.so: this build's folder (tests run from sub-folders).
