@@ -135,10 +135,12 @@ void run_case(const Case& c, const std::vector<Run>& runs, int64_t metric_sample
         }
       }
       const double ref_cd = ms[static_cast<size_t>(ref - rows.data())].cd_mm;
-      for (size_t i = 0; i < rows.size(); ++i)
-        rt.add({i ? "" : name, rows[i].label, fmt::format("{:.3f}", ms[i].cd_pred_to_gt_mm),
-                fmt::format("{:.3f}", ms[i].cd_gt_to_pred_mm), fmt::format("{:.3f}", ms[i].cd_mm),
-                ref_cd > 0 ? fmt::format("{:.3f}", ms[i].cd_mm / ref_cd) : "-"});
+      for (size_t i = 0; i < rows.size(); ++i) {
+        const bool empty = ms[i].pred_samples == 0 || ms[i].gt_samples == 0;
+        auto mm = [&](double x) { return empty ? std::string("-") : fmt::format("{:.3f}", x); };
+        rt.add({i ? "" : name, rows[i].label, mm(ms[i].cd_pred_to_gt_mm), mm(ms[i].cd_gt_to_pred_mm), mm(ms[i].cd_mm),
+                ref_cd > 0 && !empty ? fmt::format("{:.3f}", ms[i].cd_mm / ref_cd) : "-"});
+      }
     }
     std::printf("\nWhere the distance sits (regions by the frame's posed body, both directions):\n\n");
     rt.print();

@@ -152,7 +152,10 @@ SpectralField spectral_poisson_field(const MatX3f& points, const MatX3f& normals
   float* grid = fftwf_alloc_real(total);
   SPA_CHECK(grid != nullptr, "spectral Poisson: cannot allocate {} MB for the grid", out.bytes >> 20);
   out.storage = std::shared_ptr<float>(grid, [](float* p) { fftwf_free(p); });
-  std::fill(grid, grid + total, 0.f);
+  // Zeroing touches every page of a fresh buffer for the first time (hundreds of MB on a body with
+  // a skirt): page faults dominate the splat, so spread them over the threads.
+  at::parallel_for(0, static_cast<int64_t>(total), int64_t(1) << 22,
+                   [&](int64_t b, int64_t e) { std::fill(grid + b, grid + e, 0.f); });
 
   // Per-point weights: area represented by each point / h^3, so the normal field is a surface
   // density. With density_weights, the area comes from a coarse count grid (uneven sampling:
