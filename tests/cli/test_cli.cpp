@@ -118,8 +118,10 @@ TEST(Cli, PoseSequenceEqualsPosingEachFrame) {
 // --- The two programs as processes: build/spa (the front) and build/spa-cli (issue #23) ---
 #include <sys/wait.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <sstream>
 
 #include "spa/cli/verbs.h"
 #include "spa/mesh/mesher.h"
@@ -138,6 +140,27 @@ int shell(const std::string& cmd, std::string* out) {
   for (size_t n; (n = std::fread(buf, 1, sizeof(buf), p)) > 0;) out->append(buf, n);
   const int status = pclose(p);
   return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+// CLI11 lists an option's exclusions ("Excludes: --a --b") in the order of a std::set of option
+// pointers, i.e. of heap addresses, which differs between processes: compare those lists as sets.
+std::string sorted_excludes(const std::string& text) {
+  std::istringstream in(text);
+  std::string line, out;
+  while (std::getline(in, line)) {
+    const size_t at = line.find("Excludes:");
+    if (at != std::string::npos) {
+      std::istringstream rest(line.substr(at + 9));
+      std::vector<std::string> names, tail;
+      for (std::string word; rest >> word;) (tail.empty() && word.rfind("-", 0) == 0 ? names : tail).push_back(word);
+      std::sort(names.begin(), names.end());
+      line = line.substr(0, at + 9);
+      for (const auto& w : names) line += " " + w;
+      for (const auto& w : tail) line += " " + w;
+    }
+    out += line + "\n";
+  }
+  return out;
 }
 
 }  // namespace
@@ -171,7 +194,7 @@ TEST(CliFront, HelpIsWhatTheVerbsPrint) {
     ASSERT_EQ(shell("SPA_CLI=/nonexistent " + cmd, &front), 0) << cmd;
     testing::internal::CaptureStdout();
     EXPECT_EQ(run_cli(args), 0) << cmd;
-    EXPECT_EQ(front, testing::internal::GetCapturedStdout()) << cmd;
+    EXPECT_EQ(sorted_excludes(front), sorted_excludes(testing::internal::GetCapturedStdout())) << cmd;
   }
 }
 
