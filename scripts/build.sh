@@ -5,7 +5,10 @@ cd "$(dirname "$0")/.."
 build=${SPA_BUILD_DIR:-build}
 jobs=${SPA_JOBS:-$(nproc)}
 if [[ ! -f "$build/CMakeCache.txt" ]]; then
-  cmake -S . -B "$build" -DCMAKE_BUILD_TYPE=Release >"$build.configure.log" 2>&1 || { cat "$build.configure.log"; exit 1; }
+  # ccache, when installed, lets a second checkout (a git worktree) reuse the first one's objects.
+  launcher=()
+  if command -v ccache >/dev/null; then launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache -DCMAKE_C_COMPILER_LAUNCHER=ccache); fi
+  cmake -S . -B "$build" -DCMAKE_BUILD_TYPE=Release "${launcher[@]}" >"$build.configure.log" 2>&1 || { cat "$build.configure.log"; exit 1; }
 fi
 if (($#)); then
   cmake --build "$build" -j "$jobs" --target "$@"
