@@ -197,7 +197,7 @@ Mesh spectral(const MatX3f& points, const MatX3f& normals, const MesherOptions& 
   if (thick.thin_points > 0 && m.num_faces() > 0) {
     t = now_s();
     m.normals = per_vertex_normals(m.vertices, m.faces);
-    undo_thickening(thick, normals, std::max(field.spacing, field.view.h), &m);
+    undo_thickening(thick, std::max(field.spacing, field.view.h), &m);
     st->stage_seconds["thin_shells"] += now_s() - t;
   }
   // Sparse points (spacing above the voxel): the unscreened solve has smoothed the surface off

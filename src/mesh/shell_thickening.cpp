@@ -29,7 +29,7 @@ ShellThickening thicken_thin_shells(const MatX3f& points, const MatX3f& normals,
   SPA_CHECK(points.rows() == normals.rows(), "thicken_thin_shells: {} points but {} normals", points.rows(),
             normals.rows());
   const int64_t N = points.rows();
-  const MatX3f U = unit_rows(normals);
+  MatX3f U = unit_rows(normals);
   const geometry::KdTree tree(points);
   const float lateral2 = static_cast<float>(o.lateral * o.lateral);
   const float target = static_cast<float>(o.target), half = 0.5f * target;
@@ -97,20 +97,21 @@ ShellThickening thicken_thin_shells(const MatX3f& points, const MatX3f& normals,
   ShellThickening out;
   out.offset = offset;
   out.points = points + (U.array().colwise() * offset.array()).matrix();
+  out.unit_normals = std::move(U);
   out.thin_points = (offset.array() > 0).count();
   out.min_thickness = out.thin_points ? static_cast<double>(thickness.minCoeff()) : 0.0;
   return out;
 }
 
-int64_t undo_thickening(const ShellThickening& thick, const MatX3f& normals, double radius, Mesh* m) {
+int64_t undo_thickening(const ShellThickening& thick, double radius, Mesh* m) {
   SPA_CHECK(radius > 0, "undo_thickening: radius {} must be > 0", radius);
   SPA_CHECK(m->normals.rows() == m->vertices.rows(), "undo_thickening: the mesh has {} vertex normals for {} vertices",
             m->normals.rows(), m->vertices.rows());
   if (thick.thin_points == 0) return 0;
   const int64_t N = thick.points.rows();
-  SPA_CHECK(normals.rows() == N && thick.offset.rows() == N, "undo_thickening: {} normals and {} offsets for {} points",
-            normals.rows(), thick.offset.rows(), N);
-  const MatX3f U = unit_rows(normals);
+  SPA_CHECK(thick.unit_normals.rows() == N && thick.offset.rows() == N,
+            "undo_thickening: {} normals and {} offsets for {} points", thick.unit_normals.rows(), thick.offset.rows(), N);
+  const MatX3f& U = thick.unit_normals;
   MatX3f thin(thick.thin_points, 3);
   for (int64_t p = 0, t = 0; p < N; ++p)
     if (thick.offset[p] > 0) thin.row(t++) = thick.points.row(p);

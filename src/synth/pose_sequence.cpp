@@ -138,11 +138,6 @@ struct Wiggle {
 
 }  // namespace
 
-const std::vector<const char*>& pose_archetype_names() {
-  static const std::vector<const char*> names = {"walk", "arm_raise", "squat", "reach", "jumping_jack"};
-  return names;
-}
-
 std::vector<PoseFrame> make_pose_sequence(const PoseSequenceOptions& o) {
   SPA_CHECK(o.frames >= 1, "make_pose_sequence: frames = {} must be >= 1", o.frames);
   SPA_CHECK(o.fps > 0, "make_pose_sequence: fps = {} must be positive", o.fps);

@@ -108,7 +108,7 @@ TEST(ShellThickening, TwoSidesOfASheetMoveApartAndBack) {
   m.vertices = t.points;
   m.normals = q;
   m.faces.resize(0, 3);
-  EXPECT_EQ(undo_thickening(t, q, 0.005, &m), 2 * n * n);
+  EXPECT_EQ(undo_thickening(t, 0.005, &m), 2 * n * n);
   EXPECT_LT((m.vertices - p).cwiseAbs().maxCoeff(), 1e-5f);
   // Facing surfaces (a gap) are not a sheet.
   MatX3f gap_normals = -q;

@@ -26,6 +26,7 @@ struct ShellThickeningOptions {
 
 struct ShellThickening {
   MatX3f points;            // [N,3] displaced points (points + offset * unit normal)
+  MatX3f unit_normals;      // [N,3] the input normals, normalised (undo_thickening reuses them)
   VecXf offset;             // [N] displacement along each point's unit normal, metres (0 = not thin)
   int64_t thin_points = 0;  // points with offset > 0
   double min_thickness = 0; // thinnest sheet found, metres (0 when none)
@@ -38,6 +39,6 @@ ShellThickening thicken_thin_shells(const MatX3f& points, const MatX3f& normals,
 // nearest displaced points whose normals agree with the vertex normal, Gaussian-weighted with
 // std `radius`. Vertices with no thin point within `radius` + the largest offset stay. Returns the
 // number of vertices moved.
-int64_t undo_thickening(const ShellThickening& thick, const MatX3f& normals, double radius, Mesh* m);
+int64_t undo_thickening(const ShellThickening& thick, double radius, Mesh* m);
 
 }  // namespace spa::mesh

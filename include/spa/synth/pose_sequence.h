@@ -35,7 +35,4 @@ struct PoseSequenceOptions {
 // height so the feet touch the ground (make_subject does this with the posed body).
 std::vector<PoseFrame> make_pose_sequence(const PoseSequenceOptions& options);
 
-// Names of the archetypes, in the order used by the generator (for logs and docs).
-const std::vector<const char*>& pose_archetype_names();
-
 }  // namespace spa::synth
