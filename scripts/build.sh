@@ -7,7 +7,10 @@ jobs=${SPA_JOBS:-$(nproc)}
 if [[ ! -f "$build/CMakeCache.txt" ]]; then
   # ccache, when installed, lets a second checkout (a git worktree) reuse the first one's objects.
   launcher=()
-  if command -v ccache >/dev/null; then launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache -DCMAKE_C_COMPILER_LAUNCHER=ccache); fi
+  # A precompiled header embeds its checkout's path, so with PCH no object would hit across checkouts.
+  if command -v ccache >/dev/null; then
+    launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache -DCMAKE_C_COMPILER_LAUNCHER=ccache -DSPA_USE_PCH=OFF)
+  fi
   cmake -S . -B "$build" -DCMAKE_BUILD_TYPE=Release "${launcher[@]}" >"$build.configure.log" 2>&1 || { cat "$build.configure.log"; exit 1; }
 fi
 if (($#)); then
