@@ -1,5 +1,7 @@
 #include "spa/avatar/skinning.h"
 
+#include <torch/linalg.h>
+
 #include "spa/avatar/shape_str.h"
 #include "spa/core/error.h"
 

@@ -1,5 +1,7 @@
 #include "spa/nn/weight_norm_linear.h"
 
+#include <torch/nn/functional/linear.h>
+
 #include "spa/core/error.h"
 
 namespace spa::nn {

@@ -1,5 +1,6 @@
 #include "clothing.h"
 
+#include <Eigen/LU>
 #include <cmath>
 #include <cstring>
 
