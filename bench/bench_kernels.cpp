@@ -2,6 +2,7 @@
 // KNN and Chamfer vs brute force, EMD (ours vs the MSN auction port vs exact), and one DeltaNet /
 // LBSNet training step with the tuned allocator vs glibc's fixed default thresholds.
 #include <malloc.h>
+#include <torch/optim/adam.h>
 
 #include <CLI/CLI.hpp>
 #include <cstdio>
