@@ -1,5 +1,6 @@
 #include "scan_capture.h"
 
+#include <Eigen/Geometry>
 #include <ATen/Parallel.h>
 #include <embree3/rtcore.h>
 

@@ -1,5 +1,6 @@
 #include "spa/synth/thin_shells.h"
 
+#include <Eigen/Geometry>
 #include <array>
 #include <cmath>
 #include <map>
