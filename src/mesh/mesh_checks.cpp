@@ -1,5 +1,6 @@
 #include "spa/mesh/mesh_checks.h"
 
+#include <Eigen/Geometry>
 #include <fmt/format.h>
 
 #include <algorithm>

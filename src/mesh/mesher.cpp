@@ -1,5 +1,6 @@
 #include "spa/mesh/mesher.h"
 
+#include <Eigen/Geometry>
 #include <ATen/Parallel.h>
 
 #include <chrono>

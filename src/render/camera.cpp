@@ -1,5 +1,6 @@
 #include "spa/render/camera.h"
 
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
 

@@ -2,6 +2,7 @@
 // regressor, blendshapes, hands and landmarks, and the conversion to the npz arrays.
 #include "spa/synth/synthetic_model.h"
 
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <chrono>
 #include <cmath>

@@ -4,6 +4,7 @@
 // a thumb opposition, the rest random (Gram-Schmidt). The right hand is the mirror image (y and z
 // of every axis-angle negated, docs/SMPLX.md). Landmarks: the 51 iBUG-68 points without the jaw
 // contour, placed on the implicit face and attached to the nearest triangle.
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
 

@@ -2,6 +2,7 @@
 // rounded cones, ellipsoids and rounded boxes attached to bones (docs/SMPLX.md: height ~1.7 m,
 // thigh ~0.37 m, shin ~0.41 m, upper arm ~0.27 m, forearm ~0.25 m, fingertips near |x| = 0.85 m).
 // Designed standing on y = 0; build_synthetic_body shifts the result down afterwards.
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
 

@@ -3,6 +3,7 @@
 // remesher (edge collapse, valence flips, tangential relaxation, projection back onto the
 // implicit surface) and mirroring, so the full mesh is closed, manifold, outward oriented and
 // exactly mirror-symmetric. Eyeballs are appended as separate closed icospheres.
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
 #include <map>

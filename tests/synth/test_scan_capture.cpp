@@ -1,6 +1,7 @@
 // make-subject's capture scans (issue #16 section 3): holes where no camera looks, debris and
 // non-manifold fins, seams with duplicated vertices, an order unrelated to the body, and the
 // loaders and samplers unaffected by any of it.
+#include <Eigen/Geometry>
 #include <gtest/gtest.h>
 
 #include <algorithm>

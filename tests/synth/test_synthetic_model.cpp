@@ -3,6 +3,7 @@
 // invariants; localised expressions; hand PCA; numpy reads the file; determinism; and strong
 // bends posed by linear blend skinning (an independent implementation here) neither flip nor
 // collapse triangles and keep the volume of the bent limb.
+#include <Eigen/Geometry>
 #include <gtest/gtest.h>
 
 #include <Eigen/Dense>
