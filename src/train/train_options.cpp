@@ -17,7 +17,8 @@ namespace spa::train {
   X(semantic_chamfer) X(semantic_emd) X(semantic_emd_solver) X(semantic_start) X(semantic_seed) X(attribute_samples)      \
   X(color_autoencoder) X(ae_steps) X(ae_batch) X(ae_lr) X(ae_latent_l2) X(appearance_steps)        \
   X(appearance_epochs) X(appearance_points) X(knn) X(lr_features) X(w_color) X(checkpoint_every)   \
-  X(stop_after) X(max_train_frames) X(mesh_format) X(hand_density)
+  X(stop_after) X(max_train_frames) X(mesh_format) X(hand_density)      \
+  X(garment_density) X(garment_distance) X(garment_sigma) X(garment_min_area) X(garment_lbs) X(garment_surface)
 
 #define SPA_LOSS_FIELDS(X)                                                                        \
   X(chamfer) X(emd) X(normal) X(lbs_reg) X(offset_reg) X(mode) X(w_chamfer) X(w_emd) X(w_normal)  \
@@ -56,6 +57,11 @@ void TrainOptions::apply_json(const Json& j, const std::string& what) {
   SPA_CHECK(stage0_steps >= 0 && geometry_steps >= 0 && semantic_steps >= 0 && ae_steps >= 0 &&
                 appearance_steps >= 0 && stage1_steps >= 0,
             "{}: step counts must not be negative", what);
+  SPA_CHECK(garment_density >= 0 && garment_distance > 0 && garment_sigma > 0 && garment_min_area >= 0 &&
+                garment_lbs >= 0 && garment_surface >= 0,
+            "{}: garment_density ({}), garment_min_area ({}), garment_lbs ({}) and garment_surface ({}) must be >= 0, "
+            "garment_distance ({}) and garment_sigma ({}) > 0", what, garment_density, garment_min_area, garment_lbs,
+            garment_surface, garment_distance, garment_sigma);
 }
 
 TrainOptions TrainOptions::resolve(const std::string& preset_flag, const Json& config, const std::string& what) {

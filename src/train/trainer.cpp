@@ -25,6 +25,7 @@
 #include "spa/io/npz.h"
 #include "spa/losses/chamfer.h"
 #include "spa/train/checkpoint.h"
+#include "spa/train/garment_prior.h"
 #include "spa/train/loss_log.h"
 
 namespace spa::train {
@@ -105,6 +106,8 @@ class Trainer {
   std::unique_ptr<torch::optim::Optimizer> make_optimizer(int stage);
   ScanBatch sample_scans(const std::vector<int>& frames, int64_t m, uint64_t seed, bool regions);
   torch::Tensor lbs_reg_loss();
+  torch::Tensor garment_surface_loss(const geometry::SurfaceSamples& ts, const torch::Tensor& x,
+                                     const torch::Tensor& posed);
   CheckpointState snapshot(int stage, int64_t step, torch::optim::Optimizer* opt);
   std::map<std::string, torch::nn::Module*> modules() {
     return {{"delta_net", delta_.get()}, {"lbs_net", lbs_.get()}, {"encoder", encoder_.get()},
@@ -131,6 +134,7 @@ class Trainer {
   std::array<float, 5> region_w_{}, region_n_{};
   std::array<float, data::kNumRegions> region_density_{};  // sampling weight per region (hand_density)
   const std::vector<float>& template_face_weights() const { return frames_[o_.template_frame].face_weights; }
+  GarmentPrior garment_;  // extra points where the template scan is far from the body (may be empty)
 
   // networks and learned state
   nn::DeltaNetOptions delta_opts_;
@@ -252,6 +256,19 @@ void Trainer::prepare() {
     frames_.push_back(std::move(d));
   }
   template_scan_ = frames_[o_.template_frame].scan;
+  if (o_.garment_density > 0) {
+    GarmentOptions go;
+    go.density = o_.garment_density;
+    go.distance = o_.garment_distance;
+    go.sigma = o_.garment_sigma;
+    go.min_area = o_.garment_min_area;
+    const torch::Tensor wc = smplx_weights_.contiguous();
+    const MatXf w = Eigen::Map<const MatXf>(wc.data_ptr<float>(), wc.size(0), wc.size(1));
+    garment_ = garment_prior(template_scan_, to_matx3f(smplx_template_), to_matx3i(model_.faces()), w,
+                             o_.semantic_points, go, seed_of(o_.seed, kSemantic, -2));
+    log::info("garment points: {} on {:.4f} m^2 of the template scan farther than {} m from the body ({:.4f} m^2)",
+              garment_.size(), garment_.far_area, go.distance, garment_.body_area);
+  }
 
   const auto& L = o_.loss;
   for (int r = 0; r < 5; ++r) {
@@ -308,7 +325,39 @@ ScanBatch Trainer::sample_scans(const std::vector<int>& frames, int64_t m, uint6
 // own weights; squared error summed over bones, mean over vertices.
 torch::Tensor Trainer::lbs_reg_loss() {
   auto w = lbs_->forward(smplx_template_.unsqueeze(0))[0];  // [V,J]
-  return (w - smplx_weights_).pow(2).sum(-1).mean();
+  auto loss = (w - smplx_weights_).pow(2).sum(-1).mean();
+  if (garment_.size() == 0) return loss;
+  // The same at the garment points against the diffused weights, so LBSNet blends the thighs there.
+  auto wg = lbs_->forward(garment_.positions.unsqueeze(0))[0];  // [G,J]
+  return loss + o_.garment_lbs * (wg - garment_.weights).pow(2).sum(-1).mean();
+}
+
+// Template samples on the garment and their 6 nearest garment neighbours: once posed, each pair
+// keeps its template distance, so the sheet neither tears nor gathers into strips (squared
+// metres, like the Chamfer terms). x [N,3] template samples, posed [B,N,3].
+torch::Tensor Trainer::garment_surface_loss(const geometry::SurfaceSamples& ts, const torch::Tensor& x,
+                                            const torch::Tensor& posed) {
+  std::vector<int64_t> on;
+  for (int64_t i = 0; i < ts.size(); ++i)
+    if (garment_.far_face[static_cast<size_t>(ts.face_ids[i])]) on.push_back(i);
+  constexpr int k = 7;  // the point itself + 6 neighbours
+  if (static_cast<int64_t>(on.size()) < k) return torch::zeros({});
+  MatX3f xs(static_cast<int64_t>(on.size()), 3);
+  for (size_t i = 0; i < on.size(); ++i) xs.row(static_cast<int64_t>(i)) = ts.points.row(on[i]);
+  const geometry::KdTree tree(xs);
+  std::vector<int64_t> a, b;
+  int64_t nb[k];
+  float d2[k];
+  for (int64_t i = 0; i < xs.rows(); ++i) {
+    const int found = tree.knn(xs.row(i).data(), k, nb, d2);
+    for (int j = 0; j < found; ++j)
+      if (nb[j] != i) a.push_back(on[static_cast<size_t>(i)]), b.push_back(on[static_cast<size_t>(nb[j])]);
+  }
+  const auto ia = torch::tensor(a, torch::kInt64), ib = torch::tensor(b, torch::kInt64);
+  auto length = [](const torch::Tensor& e) { return (e.pow(2).sum(-1) + 1e-12).sqrt(); };
+  const auto rest = length(x.index_select(0, ia) - x.index_select(0, ib));              // [E]
+  const auto now = length(posed.index_select(1, ia) - posed.index_select(1, ib));       // [B,E]
+  return (now - rest).pow(2).mean();
 }
 
 std::unique_ptr<torch::optim::Optimizer> Trainer::make_optimizer(int stage) {
@@ -411,6 +460,11 @@ LossRow Trainer::step_geometry(torch::optim::Optimizer& opt, int64_t step) {
     row["offset_reg"] = r.item<double>();
     total = total + r * (ref ? L.ref_offset_reg : L.w_reg);
   }
+  if (garment_.size() > 0 && o_.garment_surface > 0) {
+    auto r = garment_surface_loss(ts, x, d.points);
+    row["garment_surface"] = r.item<double>();
+    total = total + o_.garment_surface * r;
+  }
   SPA_CHECK(torch::isfinite(total).item<bool>(), "geometry step {}: the loss is not finite ({}); lower the "
             "learning rates or check the scans", step, total.item<double>());
   if (total.requires_grad()) {
@@ -496,6 +550,14 @@ void Trainer::begin_stage(int stage) {
       so.face_weights = data::region_face_weights(faces, vr, region_density_);
     }
     semantic_ = avatar::semantic_samples(model_, smplx_template_, so);
+    if (garment_.size() > 0) {
+      // Garment points follow the body samples; face id -1: not on the body model.
+      const int64_t G = garment_.size();
+      semantic_.face_ids = torch::cat({semantic_.face_ids, torch::full({G}, -1, torch::kInt64)});
+      semantic_.barycentrics = torch::cat({semantic_.barycentrics, torch::zeros({G, 3})});
+      semantic_.labels = torch::cat({semantic_.labels, garment_.labels});
+      semantic_.positions = torch::cat({semantic_.positions, garment_.positions});
+    }
     sem_points_ = semantic_.positions.clone().set_requires_grad(true);
   }
   if (stage == kAutoencoder && !color_pool_.defined()) {

@@ -25,6 +25,8 @@ TEST(TrainOptions, PresetsResolveAndUnknownKeysAreErrors) {
   EXPECT_EQ(TrainOptions::preset_options("cpu").hand_density, 1.0);
   EXPECT_EQ(TrainOptions::preset_options("paper").hand_density, 1.0);
   EXPECT_THROW(TrainOptions::resolve("tiny", Json{{"hand_density", "dense"}}, "test"), Error);
+  EXPECT_THROW(TrainOptions::resolve("tiny", Json{{"garment_density", -1}}, "test"), Error);
+  EXPECT_EQ(TrainOptions::preset_options("cpu").garment_density, 0.0);  // off: the paper's avatar
   // A config patches the preset's solver settings rather than replacing them.
   const auto msn = TrainOptions::resolve("cpu", Json{{"emd", {{"method", "msn"}}}}, "test");
   EXPECT_EQ(msn.emd.at("method"), "msn");

@@ -66,7 +66,7 @@ class Avatar {
   torch::Tensor normals;       // [N,3] unit
   torch::Tensor labels;        // [N] int64 part id 0..7
   torch::Tensor features;      // [N,C] appearance features (decoded by color_decoder)
-  torch::Tensor face_ids;      // [N] int64 body-model face each point was sampled on
+  torch::Tensor face_ids;      // [N] int64 body-model face each point was sampled on; -1: a garment point (seeded on the scan)
   torch::Tensor barycentrics;  // [N,3]
   torch::Tensor A_template;    // [J,4,4] template-frame bone transforms (rest-relative)
   torch::Tensor mean_betas;    // [nb]

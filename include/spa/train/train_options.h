@@ -84,6 +84,14 @@ struct TrainOptions {
   // points and of every scan sample (1 = the paper's uniform sampling; X-Avatar samples hands
   // densely too). Hands are ~3 % of the body's area, so at 8,192 points each hand has ~120.
   double hand_density = 1.0;
+  // Garment points (train/garment_prior.h, issue #21): where the template scan is farther than
+  // garment_distance from the body, garment_density x the body's point density of extra points,
+  // seeded on the scan (0 = none, the paper's avatar). Their skinning target is the body's weights
+  // diffused outwards (std at least garment_sigma), weighted garment_lbs in the LBS regulariser;
+  // garment_surface weighs a term that keeps the garment's posed neighbours at their template
+  // distances (the sheet stays a surface). Far pieces under garment_min_area m^2 are ignored.
+  double garment_density = 0, garment_distance = 0.02, garment_sigma = 0.06, garment_min_area = 0.002;
+  double garment_lbs = 1.0, garment_surface = 1.0;
   // Which scan folder of the subject to train from (data::XHumansOptions): auto | pkl | ply | obj.
   std::string mesh_format = "auto";
 

@@ -1,0 +1,50 @@
+// Avatar points for garments far from the body (issue #21 section 2). The paper's avatar points
+// are body-model samples pulled onto the template scan, so a skirt between the legs gets the few
+// points the thighs can spare, and LBSNet, regularised only at body vertices, lets each strip
+// follow one thigh: the skirt tears as the legs move. Following the "point budget by region" of
+// X-Avatar and SkiRT's coarse garment template, the template scan's surface farther than
+// `distance` from the body gets its own points, at the body's point density, seeded on the scan;
+// their skinning target is the body's weights diffused outwards (a Gaussian over body vertices
+// whose width grows with the distance, so a point between the legs blends both thighs and the
+// pelvis instead of picking one), and their label the part those weights give (parts.h's rule).
+// Shapes: F scan faces, G garment points, V body vertices, J joints.
+#pragma once
+#include <torch/torch.h>
+
+#include <cstdint>
+#include <vector>
+
+#include "spa/core/mesh.h"
+#include "spa/core/types.h"
+
+namespace spa::train {
+
+struct GarmentOptions {
+  double density = 1.0;    // garment points per area, relative to the body's (0 = no garment points)
+  double distance = 0.02;  // metres from the body beyond which the scan counts as garment
+  double sigma = 0.06;     // smallest width (std, metres) of the skinning diffusion; grows with the distance
+  double min_area = 0.002; // m^2: smaller far pieces (capture debris, fins) get no points
+};
+
+struct GarmentPrior {
+  std::vector<uint8_t> far_face;  // [F] 1 where a template-scan face is garment
+  torch::Tensor positions;        // [G,3] points on the garment (template space)
+  torch::Tensor weights;          // [G,J] diffused skinning weights (rows sum to 1)
+  torch::Tensor labels;           // [G] int64 part ids
+  double far_area = 0, body_area = 0;  // m^2
+  int64_t size() const { return positions.defined() ? positions.size(0) : 0; }
+};
+
+// Body weights [V,J] diffused to `points` [N,3] whose distance to the body surface is `distance`
+// [N]: w(p) = sum_v g(|p - v|) w_v / sum_v g, g Gaussian with std max(sigma, distance(p)).
+MatXf diffuse_skinning(const MatX3f& points, const VecXf& distance, const MatX3f& body_vertices,
+                       const MatXf& body_weights, double sigma);
+
+// The garment of `scan` (template space) around the body (vertices [V,3], faces, weights [V,J],
+// all in the same space). body_points: the avatar's body samples, which set the density.
+// Deterministic under `seed`; an empty prior when nothing is far enough or density is 0.
+GarmentPrior garment_prior(const Mesh& scan, const MatX3f& body_vertices, const MatX3i& body_faces,
+                           const MatXf& body_weights, int64_t body_points, const GarmentOptions& options,
+                           uint64_t seed);
+
+}  // namespace spa::train

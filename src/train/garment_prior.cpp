@@ -1,0 +1,122 @@
+#include "spa/train/garment_prior.h"
+
+#include <ATen/Parallel.h>
+
+#include <array>
+#include <cmath>
+#include <map>
+#include <numeric>
+
+#include "spa/body/parts.h"
+#include "spa/core/error.h"
+#include "spa/core/torch_eigen.h"
+#include "spa/geometry/closest_point.h"
+#include "spa/geometry/knn.h"
+#include "spa/geometry/surface_sampling.h"
+
+namespace spa::train {
+namespace {
+
+// One id per distinct position: capture scans duplicate vertices along texture seams, which must
+// not split a garment into pieces.
+std::vector<int64_t> welded_ids(const MatX3f& V) {
+  std::map<std::array<float, 3>, int64_t> id_of;
+  std::vector<int64_t> ids(static_cast<size_t>(V.rows()));
+  for (int64_t v = 0; v < V.rows(); ++v)
+    ids[v] = id_of.try_emplace({V(v, 0), V(v, 1), V(v, 2)}, static_cast<int64_t>(id_of.size())).first->second;
+  return ids;
+}
+
+int64_t find_root(std::vector<int64_t>& parent, int64_t x) {
+  while (parent[x] != x) x = parent[x] = parent[parent[x]];
+  return x;
+}
+
+// far_face [F] -> only the faces of far pieces (edge-connected through welded vertices) of at
+// least min_area.
+void drop_small_pieces(const Mesh& scan, const VecXf& areas, double min_area, std::vector<uint8_t>* far_face) {
+  const std::vector<int64_t> ids = welded_ids(scan.vertices);
+  std::vector<int64_t> parent(static_cast<size_t>(scan.vertices.rows()));
+  std::iota(parent.begin(), parent.end(), 0);
+  for (int64_t f = 0; f < scan.faces.rows(); ++f)
+    if ((*far_face)[f])
+      for (int k = 1; k < 3; ++k)
+        parent[find_root(parent, ids[scan.faces(f, 0)])] = find_root(parent, ids[scan.faces(f, k)]);
+  std::vector<double> piece_area(parent.size(), 0.0);
+  for (int64_t f = 0; f < scan.faces.rows(); ++f)
+    if ((*far_face)[f]) piece_area[find_root(parent, ids[scan.faces(f, 0)])] += areas[f];
+  for (int64_t f = 0; f < scan.faces.rows(); ++f)
+    if ((*far_face)[f] && piece_area[find_root(parent, ids[scan.faces(f, 0)])] < min_area) (*far_face)[f] = 0;
+}
+
+VecXf distances_to(const geometry::ClosestPointQuery& body, const MatX3f& points) {
+  const std::vector<geometry::ClosestPoint> cp = body.query_all(points);
+  VecXf d(points.rows());
+  for (int64_t i = 0; i < points.rows(); ++i) d[i] = cp[i].distance;
+  return d;
+}
+
+}  // namespace
+
+MatXf diffuse_skinning(const MatX3f& points, const VecXf& distance, const MatX3f& body_vertices,
+                       const MatXf& body_weights, double sigma) {
+  SPA_CHECK(sigma > 0, "diffuse_skinning: sigma {} must be > 0", sigma);
+  SPA_CHECK(distance.rows() == points.rows(), "diffuse_skinning: {} distances for {} points", distance.rows(),
+            points.rows());
+  SPA_CHECK(body_weights.rows() == body_vertices.rows() && body_vertices.rows() > 0,
+            "diffuse_skinning: {} weight rows for {} body vertices", body_weights.rows(), body_vertices.rows());
+  const geometry::KdTree tree(body_vertices);
+  MatXf out = MatXf::Zero(points.rows(), body_weights.cols());
+  at::parallel_for(0, points.rows(), 64, [&](int64_t b, int64_t e) {
+    for (int64_t i = b; i < e; ++i) {
+      const double s = std::max(sigma, static_cast<double>(distance[i]));
+      // 3 std: the kernel's tail beyond it is below 1.2 % of its peak.
+      const auto hits = tree.radius(points.row(i).data(), static_cast<float>(9 * s * s), /*sorted=*/false);
+      double total = 0;
+      for (const auto& [v, d2] : hits) {
+        const double g = std::exp(-d2 / (2 * s * s));
+        out.row(i) += static_cast<float>(g) * body_weights.row(v);
+        total += g;
+      }
+      if (total > 0) out.row(i) /= static_cast<float>(total);
+      else out.row(i) = body_weights.row(tree.nearest(points.row(i).data()));
+    }
+  });
+  return out;
+}
+
+GarmentPrior garment_prior(const Mesh& scan, const MatX3f& body_vertices, const MatX3i& body_faces,
+                           const MatXf& body_weights, int64_t body_points, const GarmentOptions& o, uint64_t seed) {
+  SPA_CHECK(o.density >= 0 && o.distance > 0 && o.sigma > 0 && o.min_area >= 0,
+            "garment points: density {} and min_area {} must be >= 0, distance {} and sigma {} > 0", o.density,
+            o.min_area, o.distance, o.sigma);
+  SPA_CHECK(body_points > 0, "garment points: body_points {} must be > 0", body_points);
+  validate_mesh(scan, "garment points: template scan");
+  GarmentPrior g;
+  g.far_face.assign(static_cast<size_t>(scan.faces.rows()), 0);
+  g.body_area = face_areas(body_vertices, body_faces).cast<double>().sum();
+  if (o.density == 0 || scan.faces.rows() == 0) return g;
+  const geometry::ClosestPointQuery body(body_vertices, body_faces);
+  MatX3f centroids(scan.faces.rows(), 3);
+  for (int64_t f = 0; f < scan.faces.rows(); ++f)
+    centroids.row(f) = (scan.vertices.row(scan.faces(f, 0)) + scan.vertices.row(scan.faces(f, 1)) +
+                        scan.vertices.row(scan.faces(f, 2))) / 3.0f;
+  const VecXf face_dist = distances_to(body, centroids);
+  for (int64_t f = 0; f < scan.faces.rows(); ++f) g.far_face[f] = face_dist[f] > o.distance;
+  const VecXf areas = face_areas(scan.vertices, scan.faces);
+  drop_small_pieces(scan, areas, o.min_area, &g.far_face);
+  for (int64_t f = 0; f < scan.faces.rows(); ++f) g.far_area += g.far_face[f] ? areas[f] : 0.0;
+  const auto n = static_cast<int64_t>(std::llround(static_cast<double>(body_points) * o.density * g.far_area /
+                                                   std::max(g.body_area, 1e-12)));
+  if (n == 0) return g;
+  const geometry::SurfaceSamples s =
+      geometry::sample_surface(scan, n, seed, std::vector<float>(g.far_face.begin(), g.far_face.end()));
+  const MatXf w = diffuse_skinning(s.points, distances_to(body, s.points), body_vertices, body_weights, o.sigma);
+  const std::vector<int> parts = body::vertex_parts_from_weights(w);
+  g.positions = to_tensor(s.points);
+  g.weights = torch::from_blob(const_cast<float*>(w.data()), {w.rows(), w.cols()}, torch::kFloat32).clone();
+  g.labels = torch::tensor(std::vector<int64_t>(parts.begin(), parts.end()), torch::kInt64);
+  return g;
+}
+
+}  // namespace spa::train

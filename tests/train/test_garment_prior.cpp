@@ -1,0 +1,173 @@
+// Garment points (issue #21 section 2): the body's skinning weights diffuse outwards so a point
+// between two limbs blends both; only scan surface far from the body (and not debris) gets points,
+// at the body's density; and a `tiny` run on a skirt subject keeps the posed skirt covered by
+// avatar points where the body-only avatar leaves it bare.
+#include <gtest/gtest.h>
+
+#include "spa/avatar/pose_avatar.h"
+#include "spa/core/torch_eigen.h"
+#include "spa/data/xhumans.h"
+#include "spa/geometry/closest_point.h"
+#include "spa/geometry/knn.h"
+#include "spa/geometry/surface_sampling.h"
+#include "spa/io/npz.h"
+#include "spa/synth/synthetic_model.h"
+#include "spa/synth/synthetic_subject.h"
+#include "spa/synth/thin_shells.h"
+#include "spa/train/garment_prior.h"
+#include "spa/train/trainer.h"
+#include "test_util.h"
+
+namespace spa::train {
+namespace {
+
+using spa::test::TempDir;
+constexpr int kJ = 55;
+
+// Two "legs" 20 cm apart: vertices at x = -0.1 skinned to joint 1, at x = +0.1 to joint 2.
+TEST(GarmentPrior, DiffusedWeightsBlendTheLimbsAPointLiesBetween) {
+  MatX3f legs(40, 3);
+  MatXf w = MatXf::Zero(40, kJ);
+  for (int i = 0; i < 40; ++i) {
+    const bool left = i < 20;
+    legs.row(i) << (left ? -0.1f : 0.1f), -0.02f * (i % 20), 0.0f;
+    w(i, left ? 1 : 2) = 1;
+  }
+  MatX3f p(2, 3);
+  p << 0.0f, -0.2f, 0.0f,   // midway, 10 cm from both
+      -0.09f, -0.2f, 0.0f;  // 1 cm from the left leg
+  VecXf d(2);
+  d << 0.1f, 0.01f;
+  const MatXf out = diffuse_skinning(p, d, legs, w, 0.06);
+  EXPECT_NEAR(out.row(0).sum(), 1.0, 1e-5);
+  EXPECT_NEAR(out(0, 1), 0.5, 0.02) << "a point between the legs follows both";
+  EXPECT_NEAR(out(0, 2), 0.5, 0.02);
+  EXPECT_GT(out(1, 1), 0.95) << "a point on the left leg follows it";
+  EXPECT_THROW(diffuse_skinning(p, d, legs, w, 0.0), Error);
+}
+
+Mesh concat(const std::vector<Mesh>& parts) {
+  Mesh m;
+  int64_t nv = 0, nf = 0;
+  for (const auto& p : parts) nv += p.num_vertices(), nf += p.num_faces();
+  m.vertices.resize(nv, 3);
+  m.faces.resize(nf, 3);
+  int64_t v = 0, f = 0;
+  for (const auto& p : parts) {
+    m.vertices.middleRows(v, p.num_vertices()) = p.vertices;
+    m.faces.middleRows(f, p.num_faces()) = p.faces.array() + static_cast<int>(v);
+    v += p.num_vertices(), f += p.num_faces();
+  }
+  return m;
+}
+
+// A slab "body", a sheet 5 cm in front of it and a debris triangle: only the sheet is garment.
+TEST(GarmentPrior, OnlyFarSurfaceGetsPointsAtTheBodysDensity) {
+  Mesh body = synth::make_thin_sheet(0.3, 0.3, 0.1, 0.02);
+  Mesh sheet = synth::make_thin_sheet(0.2, 0.2, 0.004, 0.02);
+  sheet.vertices.col(1).array() += 0.1f;  // about 5 cm above the slab's top (y = 0.05)
+  Mesh debris;
+  debris.vertices.resize(3, 3);
+  debris.vertices << 0.5f, 0.0f, 0.0f, 0.51f, 0.0f, 0.0f, 0.5f, 0.01f, 0.0f;
+  debris.faces.resize(1, 3);
+  debris.faces << 0, 1, 2;
+  const Mesh scan = concat({body, sheet, debris});
+  MatXf w = MatXf::Zero(body.num_vertices(), kJ);
+  for (int64_t v = 0; v < body.num_vertices(); ++v) w(v, body.vertices(v, 0) < 0 ? 1 : 2) = 1;
+  GarmentOptions o;
+  const int64_t body_points = 4000;
+  const GarmentPrior g = garment_prior(scan, body.vertices, body.faces, w, body_points, o, 7);
+  ASSERT_EQ(static_cast<int64_t>(g.far_face.size()), scan.num_faces());
+  for (int64_t f = 0; f < scan.num_faces(); ++f)
+    ASSERT_EQ(g.far_face[f], f >= body.num_faces() && f < body.num_faces() + sheet.num_faces()) << "face " << f;
+  const double sheet_area = face_areas(sheet.vertices, sheet.faces).cast<double>().sum();
+  EXPECT_NEAR(g.far_area, sheet_area, 1e-6);
+  EXPECT_NEAR(g.body_area, face_areas(body.vertices, body.faces).cast<double>().sum(), 1e-6);
+  EXPECT_EQ(g.size(), std::llround(body_points * sheet_area / g.body_area));
+  const MatX3f pts = to_matx3f(g.positions);
+  const geometry::ClosestPointQuery on_sheet(sheet.vertices, sheet.faces);
+  for (int64_t i = 0; i < pts.rows(); ++i) ASSERT_LT(on_sheet.query(pts.row(i).transpose()).distance, 1e-5);
+  EXPECT_EQ(g.weights.size(0), g.size());
+  EXPECT_TRUE(torch::allclose(g.weights.sum(1), torch::ones({g.size()}), 1e-5, 1e-5));
+  EXPECT_EQ(g.labels.size(0), g.size());
+  o.density = 0;
+  EXPECT_EQ(garment_prior(scan, body.vertices, body.faces, w, body_points, o, 7).size(), 0);
+}
+
+// A skirt subject; garment coverage = mean distance from the posed test scans' far-from-body
+// samples to the nearest posed avatar point.
+struct LooseWorld {
+  TempDir dir{"garment_world"};
+  fs::path model_path, subject;
+  body::SmplxModel model;
+  LooseWorld() {
+    synth::SyntheticModelOptions mo;
+    mo.target_vertices = 3000;
+    model_path = dir / "model.npz";
+    io::write_npz(model_path, synth::make_synthetic_model(mo));
+    model = body::SmplxModel::load(model_path);
+    subject = dir / "subject";
+    synth::SubjectOptions so;
+    so.preset = "clothed-loose";
+    so.train_takes = 1;
+    so.test_takes = 1;
+    so.frames = 4;
+    so.test_frames = 2;
+    so.faces = 6000;
+    so.atlas_size = 256;
+    synth::make_subject(model, model_path, subject, so);
+  }
+};
+
+double garment_coverage_mm(const LooseWorld& w, const avatar::Avatar& a) {
+  const auto sub = data::open_xhumans(w.subject);
+  double sum = 0;
+  int64_t n = 0;
+  for (const auto& ref : sub.test) {
+    const auto f = data::load_frame(ref, w.model);
+    avatar::PoseOptions po;
+    po.decode_colors = false;
+    const MatX3f posed = to_matx3f(avatar::pose_avatar(a, w.model, f.params, po).points[0]);
+    const MatX3f body_v = to_matx3f(w.model.forward(f.params).vertices[0]);
+    const geometry::ClosestPointQuery body(body_v, to_matx3i(w.model.faces()));
+    const geometry::KdTree tree(posed);
+    const auto s = geometry::sample_surface(f.scan, 20000, 3);
+    for (int64_t i = 0; i < s.size(); ++i) {
+      if (body.query(s.points.row(i).transpose()).distance < 0.02f) continue;
+      float d2 = 0;
+      tree.nearest(s.points.row(i).data(), &d2);
+      sum += std::sqrt(d2), ++n;
+    }
+  }
+  EXPECT_GT(n, 1000) << "the skirt subject's scans should have plenty of surface far from the body";
+  return 1000 * sum / std::max<int64_t>(n, 1);
+}
+
+TEST(GarmentPoints, TinyRunOnASkirtKeepsTheSkirtCovered) {
+  static LooseWorld w;
+  auto run = [&](double density, const char* name) {
+    TrainRequest r;
+    r.subject = w.subject;
+    r.out = w.dir / name;
+    r.model_path = w.model_path;
+    TrainOptions o = TrainOptions::preset_options("tiny");
+    o.garment_density = density;
+    return train_avatar(w.model, r, o);
+  };
+  const TrainResult with = run(1.0, "with"), without = run(0.0, "without");
+  ASSERT_TRUE(with.completed && without.completed);
+  const int64_t garment = (with.avatar.face_ids < 0).sum().item<int64_t>();
+  EXPECT_GT(garment, 100) << "the skirt should get points of its own";
+  EXPECT_EQ(with.avatar.num_points(), TrainOptions::preset_options("tiny").semantic_points + garment);
+  EXPECT_EQ((without.avatar.face_ids < 0).sum().item<int64_t>(), 0);
+  // The reloaded avatar keeps them.
+  EXPECT_EQ(avatar::Avatar::load(w.dir / "with").num_points(), with.avatar.num_points());
+  const double cov_with = garment_coverage_mm(w, with.avatar), cov_without = garment_coverage_mm(w, without.avatar);
+  std::cout << "skirt coverage on test poses: " << cov_with << " mm with garment points, " << cov_without
+            << " mm without\n";
+  EXPECT_LT(cov_with, 0.75 * cov_without);
+  EXPECT_LT(cov_with, 12.0);
+}
+
+}  // namespace
+}  // namespace spa::train
