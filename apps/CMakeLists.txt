@@ -39,14 +39,16 @@ add_custom_command(OUTPUT ${SPA_HELP_INC}
   COMMAND ${CMAKE_COMMAND} -E env OMP_NUM_THREADS=1 $<TARGET_FILE:spa-cli> --dump-help ${SPA_HELP_INC}
   DEPENDS spa-cli
   COMMENT "Capturing every verb's --help from spa-cli for the spa front")
-# The io readers the front checks inputs with (no LibTorch: the same list the fuzzers build).
+# The io readers the front checks inputs with (no LibTorch: the same list the fuzzers build), and
+# the body model reader and Eigen forward pass it runs model-info and one-frame poses with.
 set(SPA_ROOT ${PROJECT_SOURCE_DIR})
 include(${PROJECT_SOURCE_DIR}/src/io/torch_free_sources.cmake)
-add_library(spa_front_io STATIC ${SPA_TORCH_FREE_IO_SOURCES})
+include(${PROJECT_SOURCE_DIR}/src/body/torch_free_sources.cmake)
+add_library(spa_front_io STATIC ${SPA_TORCH_FREE_IO_SOURCES} ${SPA_TORCH_FREE_BODY_SOURCES})
 target_include_directories(spa_front_io PUBLIC ${SPA_TORCH_FREE_IO_INCLUDES})
 target_compile_definitions(spa_front_io PUBLIC SPA_VERSION="${PROJECT_VERSION}" SPA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-target_link_libraries(spa_front_io PUBLIC Eigen3::Eigen ZLIB::ZLIB fmt::fmt spdlog::spdlog)
-add_executable(spa front.cpp params_precheck.cpp ${SPA_HELP_INC})
+target_link_libraries(spa_front_io PUBLIC Eigen3::Eigen ZLIB::ZLIB fmt::fmt spdlog::spdlog nlohmann_json::nlohmann_json)
+add_executable(spa front.cpp front_verbs.cpp params_precheck.cpp ${SPA_HELP_INC})
 target_link_libraries(spa PRIVATE spa_front_io)
 target_include_directories(spa PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
 target_compile_options(spa PRIVATE -Wall -Wextra)

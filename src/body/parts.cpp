@@ -94,6 +94,22 @@ std::vector<int> vertex_parts_from_weights(const MatXf& weights) {
   return parts;
 }
 
+std::vector<int> hand_vertex_ids(const std::vector<int>& vertex_parts) {
+  std::vector<int> ids;
+  for (size_t v = 0; v < vertex_parts.size(); ++v)
+    if (vertex_parts[v] == 4 || vertex_parts[v] == 5) ids.push_back(static_cast<int>(v));
+  return ids;
+}
+
+std::vector<int> face_vertex_ids(const MatXf& weights, const MatX3f& v_template, float head_z) {
+  std::vector<int> ids;
+  for (Eigen::Index v = 0; v < weights.rows(); ++v) {
+    const float head = weights(v, 15) + weights(v, 22) + weights(v, 23) + weights(v, 24);  // float32, in this order
+    if (head >= 0.5f && v_template(v, 2) > head_z) ids.push_back(static_cast<int>(v));
+  }
+  return ids;
+}
+
 std::array<uint8_t, 3> part_color(int part) {
   static const std::array<uint8_t, 3> colors[kNumParts] = {
       {{230, 159, 0}},  {{86, 180, 233}}, {{0, 158, 115}},  {{240, 228, 66}},

@@ -1,15 +1,12 @@
-// SmplxModel::load: .npz (io::read_npz) and .pkl (io::read_pickle) model files.
+// SmplxModel::load: the arrays of a model file (smplx_file.h) as tensors, without copies.
 #include <torch/torch.h>
 
-#include <cctype>
 #include <map>
 
+#include "spa/body/smplx_file.h"
 #include "spa/body/smplx_model.h"
-#include "spa/core/error.h"
-#include "spa/core/log.h"
 #include "spa/io/npy_torch.h"
 #include "spa/io/npz.h"
-#include "spa/io/pickle.h"
 
 namespace spa::body {
 
@@ -41,30 +38,10 @@ SmplxModel SmplxModel::from_npz(const io::NpzMap& arrays, const std::string& sou
 }
 
 SmplxModel SmplxModel::load(const fs::path& path) {
-  const std::string source = path.string();
-  SPA_CHECK(fs::exists(path), "SMPL-X model file '{}' does not exist", source);
-  std::string ext = path.extension().string();
-  for (auto& c : ext) c = static_cast<char>(std::tolower(c));
-  if (ext == ".npz") {
-    std::vector<std::string> skipped;
-    io::NpzMap npz = io::read_npz(path, &skipped);
-    SmplxArrays tensors;
-    for (auto it = npz.begin(); it != npz.end(); it = npz.erase(it)) tensors[it->first] = take_tensor(std::move(it->second));
-    return from_arrays_consumed(std::move(tensors), source);
-  }
-  if (ext == ".pkl" || ext == ".pickle") {
-    // The pickle reader turns numpy arrays, scipy sparse matrices (J_regressor) and chumpy
-    // arrays into plain arrays; strings and other metadata (bs_style, ...) are skipped.
-    const io::PyValue root = io::read_pickle(path);
-    SPA_CHECK(root.kind() == io::PyValue::Kind::Dict, "{}: expected a pickled dict of model arrays", source);
-    io::NpzMap arrays;
-    for (const auto& key : root.keys()) {
-      const io::PyValue* value = root.get(key);
-      if (value && value->kind() == io::PyValue::Kind::Array) arrays[key] = value->as_array();
-    }
-    return from_npz(arrays, source);
-  }
-  SPA_THROW("{}: unknown SMPL-X model file type '{}'; expected .npz or .pkl", source, ext);
+  io::NpzMap npz = read_smplx_file(path);
+  SmplxArrays tensors;
+  for (auto it = npz.begin(); it != npz.end(); it = npz.erase(it)) tensors[it->first] = take_tensor(std::move(it->second));
+  return from_arrays_consumed(std::move(tensors), path.string());
 }
 
 }  // namespace spa::body

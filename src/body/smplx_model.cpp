@@ -3,9 +3,12 @@
 
 #include <torch/torch.h>
 
+#include <cstring>
+
 #include "spa/body/kinematic_tree.h"
 #include "spa/body/parts.h"
 #include "spa/body/rotation.h"
+#include "spa/body/smplx_check.h"
 #include "spa/core/error.h"
 #include "spa/core/hash.h"
 #include "spa/core/log.h"
@@ -23,65 +26,32 @@ std::string shape_str(torch::IntArrayRef s) {
   return out + (s.size() == 1 ? ",)" : ")");
 }
 
-// The 21 extra vertex joints of the smplx package (VertexJointSelector, vertex_ids['smplx']):
-// nose, eyes, ears, big toes, small toes, heels, then the finger tips of the left and right hand
-// (thumb, index, middle, ring, pinky). They index the real 10475-vertex topology only.
-constexpr int64_t kRealSmplxVertices = 10475;
-const std::vector<int64_t> kExtraVertexIds = {9120, 9929, 9448, 616,  6,    5770, 5780, 8846, 8463, 8474, 8635,
-                                              5361, 4933, 5058, 5169, 5286, 8079, 7669, 7794, 7905, 8022};
-
-// Shape and dtype checks over the arrays of one model file; every error names the file and key.
-// release() drops an array once it is converted, so that its memory goes as soon as nothing else
-// holds it.
-class Validator {
- public:
-  Validator(SmplxArrays& arrays, std::string source) : arrays_(arrays), source_(std::move(source)) {
-    for (const auto& [k, v] : arrays_) present_ += (present_.empty() ? "" : ", ") + k;
+// A view of t for the validator (smplx_check.h): t itself when it is contiguous and of a dtype
+// the view reads, else a contiguous copy (float64 for half precision) that the view keeps alive.
+ArrayView view_tensor(const torch::Tensor& t) {
+  ArrayView v;
+  v.shape.assign(t.sizes().begin(), t.sizes().end());
+  torch::Tensor c = t.contiguous();
+  switch (t.scalar_type()) {
+    case torch::kFloat: v.kind = 'f', v.bytes = 4, v.dtype = "float32"; break;
+    case torch::kDouble: v.kind = 'f', v.bytes = 8, v.dtype = "float64"; break;
+    case torch::kHalf:
+    case torch::kBFloat16: c = t.to(torch::kFloat64).contiguous(), v.kind = 'f', v.bytes = 8; break;
+    case torch::kChar: v.kind = 'i', v.bytes = 1, v.dtype = "int8"; break;
+    case torch::kShort: v.kind = 'i', v.bytes = 2, v.dtype = "int16"; break;
+    case torch::kInt: v.kind = 'i', v.bytes = 4, v.dtype = "int32"; break;
+    case torch::kLong: v.kind = 'i', v.bytes = 8, v.dtype = "int64"; break;
+    case torch::kByte: v.kind = 'u', v.bytes = 1, v.dtype = "uint8"; break;
+    case torch::kBool: v.kind = 'b', v.bytes = 1, v.dtype = "bool"; break;
+    default: v.kind = '?';
   }
-
-  bool has(const std::string& key) const { return arrays_.count(key) > 0; }
-
-  const torch::Tensor& get(const std::string& key) const {
-    auto it = arrays_.find(key);
-    SPA_CHECK(it != arrays_.end(), "{}: missing key '{}' (an SMPL-X model file needs it); the file has: {}", source_,
-              key, present_);
-    SPA_CHECK(it->second.defined(), "{}: key '{}' holds no array", source_, key);
-    return it->second;
+  if (v.dtype.empty()) v.dtype = std::string(c10::toString(t.scalar_type()));
+  if (v.kind != '?') {
+    v.data = c.data_ptr();
+    v.keep = std::make_shared<torch::Tensor>(c);
   }
-
-  // A floating-point array of exactly `expected` (names in `what`, e.g. "(V=10475, 3)").
-  torch::Tensor floating(const std::string& key, const std::vector<int64_t>& expected, const std::string& what) {
-    const auto& t = get(key);
-    SPA_CHECK(t.is_floating_point(), "{}: key '{}' has dtype {}, expected float32 or float64", source_, key,
-              std::string(c10::toString(t.scalar_type())));
-    check_shape(key, t, expected, what);
-    auto d = t.to(torch::kFloat64).contiguous();
-    SPA_CHECK(torch::isfinite(d).all().item<bool>(), "{}: key '{}' contains NaN or infinite values", source_, key);
-    return d;
-  }
-
-  torch::Tensor integral(const std::string& key, const std::vector<int64_t>& expected, const std::string& what) {
-    const auto& t = get(key);
-    SPA_CHECK(!t.is_floating_point() && !t.is_complex() && t.scalar_type() != torch::kBool,
-              "{}: key '{}' has dtype {}, expected an integer type (int32/int64/uint32)", source_, key,
-              std::string(c10::toString(t.scalar_type())));
-    check_shape(key, t, expected, what);
-    return t.to(torch::kLong).contiguous();
-  }
-
-  void check_shape(const std::string& key, const torch::Tensor& t, const std::vector<int64_t>& expected,
-                   const std::string& what) const {
-    bool ok = t.dim() == static_cast<int64_t>(expected.size());
-    for (size_t i = 0; ok && i < expected.size(); ++i) ok = expected[i] < 0 || t.size(i) == expected[i];
-    SPA_CHECK(ok, "{}: key '{}' has shape {}, expected {}", source_, key, shape_str(t.sizes()), what);
-  }
-
-  void release(const std::string& key) { arrays_.erase(key); }
-
- private:
-  SmplxArrays& arrays_;
-  std::string source_, present_;
-};
+  return v;
+}
 
 // J_regressor [J,V] @ x [V,C] over the vertices the regressor uses (a model's regressor is
 // sparse: a few vertices per joint), so that folding it into the 400 shape directions of a v1.1
@@ -106,116 +76,65 @@ SmplxModel SmplxModel::from_arrays(const SmplxArrays& arrays, const std::string&
 }
 
 SmplxModel SmplxModel::from_arrays_consumed(SmplxArrays&& arrays, const std::string& source) {
-  Validator val(arrays, source);
+  SmplxLayout layout;
+  {
+    ArrayViews views;
+    for (const auto& [k, t] : arrays)
+      if (t.defined()) views[k] = view_tensor(t);
+    layout = check_smplx_arrays(views, source);
+  }
+  // Checked: only conversions from here on. Each array is released once converted, so that its
+  // memory goes as soon as nothing else holds it.
+  auto take = [&arrays](const char* key, torch::ScalarType type) {
+    auto t = arrays.at(key).to(type).contiguous();
+    arrays.erase(key);
+    return t;
+  };
   SmplxModel m;
   m.source_ = source;
+  m.layout_ = layout.layout;
+  m.parents_ = layout.parents;
+  m.levels_ = joint_levels(m.parents_);
+  m.num_betas_ = layout.num_betas;
+  m.num_expression_ = layout.num_expression;
+  const int64_t J = kNumSmplxJoints, V = layout.V, n = layout.components;
 
-  // The kinematic tree fixes J; the params layout (SMPLX.md "Forward pass") needs the 55 SMPL-X joints.
+  auto vt = take("v_template", torch::kFloat64);  // [V,3]
+  auto f = take("f", torch::kLong);
   {
-    const auto& kt = val.get("kintree_table");
-    val.check_shape("kintree_table", kt, {2, -1}, "(2, J=55)");
-    auto k = val.integral("kintree_table", {2, -1}, "(2, J=55)");
-    SPA_CHECK(k.size(1) == kNumSmplxJoints, "{}: key 'kintree_table' has shape {}, expected (2, 55): SMPL-X has 55 joints",
-              source, shape_str(k.sizes()));
-    std::vector<int64_t> table(k.data_ptr<int64_t>(), k.data_ptr<int64_t>() + k.numel());
-    m.parents_ = parents_from_kintree(table, kNumSmplxJoints, source);
-    m.levels_ = joint_levels(m.parents_);
-  }
-  const int64_t J = kNumSmplxJoints;
-
-  auto vt = val.floating("v_template", {-1, 3}, "(V, 3)");  // [V,3] float64
-  const int64_t V = vt.size(0);
-  SPA_CHECK(V > 0, "{}: key 'v_template' has no vertices", source);
-  const std::string Vs = "V=" + std::to_string(V);
-
-  auto f = val.integral("f", {-1, 3}, "(F, 3)");
-  if (f.numel() > 0) {
-    const int64_t lo = f.min().item<int64_t>(), hi = f.max().item<int64_t>();
-    SPA_CHECK(lo >= 0 && hi < V, "{}: key 'f' indexes vertices {}..{}, expected 0..{} (V = {})", source, lo, hi, V - 1, V);
-  }
-
-  auto sd = val.floating("shapedirs", {V, 3, -1}, "(" + Vs + ", 3, 400) for v1.1 or (" + Vs + ", 3, 20) for v1.0");
-  const int64_t n = sd.size(2);
-  SPA_CHECK(n > 0, "{}: key 'shapedirs' has shape {}, expected at least one component", source, shape_str(sd.sizes()));
-  // Layouts as the smplx package reads them: v1.1 holds 300 shape then 100 expression directions,
-  // v1.0 holds 10 + 10. Anything below 400 is read the v1.0 way.
-  int64_t ns, nx_start, nx;
-  if (n >= 400) {
-    ns = 300, nx_start = 300, nx = n - 300;
-    m.layout_ = n == 400 ? "v1.1" : fmt::format("v1.1-like (300 shape + {} expression)", nx);
-  } else {
-    ns = std::min<int64_t>(10, n), nx_start = ns, nx = std::min<int64_t>(10, n - ns);
-    m.layout_ = n == 20 ? "v1.0" : fmt::format("v1.0-like ({} shape + {} expression of {} components)", ns, nx, n);
-  }
-  m.num_betas_ = std::min<int64_t>(10, ns);
-  m.num_expression_ = std::min<int64_t>(10, nx);
-
-  const int64_t P = 9 * (J - 1);
-  {
-    auto pd = val.floating("posedirs", {V, 3, P}, fmt::format("({}, 3, {}) = 9 x (J-1) pose features", Vs, P));
     // posedirs as the smplx package multiplies them: [486, V*3] so that pose_feature @ posedirs.
-    m.posedirs_ = to_float32(pd.reshape({V * 3, P}).t());
-    val.release("posedirs");
+    auto pd = take("posedirs", torch::kFloat64);
+    m.posedirs_ = to_float32(pd.reshape({V * 3, 9 * (J - 1)}).t());
   }
-  auto jr = val.floating("J_regressor", {J, V}, fmt::format("(J=55, {}), dense", Vs));
+  auto jr = take("J_regressor", torch::kFloat64);
   {
     // The shape and expression bases as multiplied, [n,V*3]; SMPLX.md step 4, J = J_regressor @
     // v_shaped, is linear in betas and expression: fold the regressor into the bases once,
     // J = J_template + betas @ J_shape_basis + expr @ J_expr_basis (products in float64).
+    auto sd = take("shapedirs", torch::kFloat64);
     auto basis = sd.reshape({V * 3, n}).t();  // [n,V*3]
-    m.shape_basis_ = to_float32(basis.narrow(0, 0, ns));
-    m.expr_basis_ = to_float32(basis.narrow(0, nx_start, nx));
+    m.shape_basis_ = to_float32(basis.narrow(0, 0, layout.ns));
+    m.expr_basis_ = to_float32(basis.narrow(0, layout.nx_start, layout.nx));
     auto jdirs = regress(jr, sd.reshape({V, 3 * n})).view({J, 3, n}).permute({2, 0, 1}).reshape({n, J * 3});  // [n,165]
-    m.J_shape_basis_ = to_float32(jdirs.narrow(0, 0, ns));
-    m.J_expr_basis_ = to_float32(jdirs.narrow(0, nx_start, nx));
-    sd = torch::Tensor();
-    val.release("shapedirs");
+    m.J_shape_basis_ = to_float32(jdirs.narrow(0, 0, layout.ns));
+    m.J_expr_basis_ = to_float32(jdirs.narrow(0, layout.nx_start, layout.nx));
   }
-  auto w = val.floating("weights", {V, J}, fmt::format("({}, J=55)", Vs));
-  {
-    auto rows = w.sum(1);
-    const double worst = (rows - 1).abs().max().item<double>();
-    const int64_t at = (rows - 1).abs().argmax().item<int64_t>();
-    SPA_CHECK(worst < 1e-3, "{}: key 'weights': row {} sums to {}, expected 1 (LBS weights rows sum to 1)", source, at,
-              rows[at].item<double>());
-    SPA_CHECK(w.min().item<double>() > -1e-4, "{}: key 'weights' has negative entries (min {})", source,
-              w.min().item<double>());
-  }
-  auto hcl = val.floating("hands_componentsl", {-1, 45}, "(45, 45): PCA components as rows");
-  auto hcr = val.floating("hands_componentsr", {-1, 45}, "(45, 45): PCA components as rows");
-  SPA_CHECK(hcl.size(0) >= 1 && hcl.size(0) <= 45 && hcr.size(0) == hcl.size(0),
-            "{}: keys 'hands_componentsl' {} and 'hands_componentsr' {}: expected the same (n <= 45, 45)", source,
-            shape_str(hcl.sizes()), shape_str(hcr.sizes()));
-  auto hml = val.floating("hands_meanl", {45}, "(45,)");
-  auto hmr = val.floating("hands_meanr", {45}, "(45,)");
-
-  const bool has_lmk = val.has("lmk_faces_idx"), has_bary = val.has("lmk_bary_coords");
-  SPA_CHECK(has_lmk == has_bary, "{}: key '{}' is present but '{}' is missing (landmarks need both)", source,
-            has_lmk ? "lmk_faces_idx" : "lmk_bary_coords", has_lmk ? "lmk_bary_coords" : "lmk_faces_idx");
-  if (has_lmk) {
-    auto li = val.integral("lmk_faces_idx", {-1}, "(L,)");
-    const int64_t L = li.size(0);
-    auto lb = val.floating("lmk_bary_coords", {L, 3}, fmt::format("(L={}, 3) matching lmk_faces_idx", L));
-    if (L > 0) {
-      const int64_t lo = li.min().item<int64_t>(), hi = li.max().item<int64_t>();
-      SPA_CHECK(lo >= 0 && hi < f.size(0), "{}: key 'lmk_faces_idx' indexes faces {}..{}, expected 0..{} (F = {})",
-                source, lo, hi, f.size(0) - 1, f.size(0));
-    }
-    m.lmk_faces_idx_ = li;
-    m.lmk_bary_coords_ = lb.to(torch::kFloat32);
-    m.lmk_vertex_idx_ = f.index_select(0, li).contiguous();  // [L,3]
+  if (arrays.count("lmk_faces_idx")) {
+    m.lmk_faces_idx_ = take("lmk_faces_idx", torch::kLong);
+    m.lmk_bary_coords_ = take("lmk_bary_coords", torch::kFloat32);
+    m.lmk_vertex_idx_ = f.index_select(0, m.lmk_faces_idx_).contiguous();  // [L,3]
   }
 
   // Model tensors are float32; the products that fold J_regressor into the bases use float64.
   m.v_template_ = vt.to(torch::kFloat32);
   m.faces_ = f;
-  m.weights_ = w.to(torch::kFloat32);
+  m.weights_ = take("weights", torch::kFloat32);
   m.J_regressor_ = jr.to(torch::kFloat32);
   m.J_template_ = regress(jr, vt).to(torch::kFloat32);  // [55,3]
-  m.hands_components_l_ = hcl.to(torch::kFloat32);
-  m.hands_components_r_ = hcr.to(torch::kFloat32);
-  m.hands_mean_l_ = hml.to(torch::kFloat32);
-  m.hands_mean_r_ = hmr.to(torch::kFloat32);
+  m.hands_components_l_ = take("hands_componentsl", torch::kFloat32);
+  m.hands_components_r_ = take("hands_componentsr", torch::kFloat32);
+  m.hands_mean_l_ = take("hands_meanl", torch::kFloat32);
+  m.hands_mean_r_ = take("hands_meanr", torch::kFloat32);
   m.extra_vertex_ids_ = V == kRealSmplxVertices ? torch::tensor(kExtraVertexIds, torch::kLong)
                                                 : torch::zeros({0}, torch::kLong);
 
@@ -339,24 +258,13 @@ SmplxOutput SmplxModel::forward(const SmplxParams& p, const SmplxForwardOptions&
   return out;
 }
 
-std::vector<int> SmplxModel::hand_vertex_ids() const {
-  std::vector<int> ids;
-  for (size_t v = 0; v < vertex_parts_.size(); ++v)
-    if (vertex_parts_[v] == 4 || vertex_parts_[v] == 5) ids.push_back(static_cast<int>(v));
-  return ids;
-}
+std::vector<int> SmplxModel::hand_vertex_ids() const { return body::hand_vertex_ids(vertex_parts_); }
 
 std::vector<int> SmplxModel::face_vertex_ids() const {
-  auto w = weights_.to(torch::kCPU);
-  auto head = (w.select(1, 15) + w.select(1, 22) + w.select(1, 23) + w.select(1, 24)).contiguous();
-  auto z = v_template_.to(torch::kCPU).select(1, 2).contiguous();
-  const float head_z = J_template_.to(torch::kCPU)[15][2].item<float>();
-  const float* hp = head.data_ptr<float>();
-  const float* zp = z.data_ptr<float>();
-  std::vector<int> ids;
-  for (int64_t v = 0; v < num_vertices(); ++v)
-    if (hp[v] >= 0.5f && zp[v] > head_z) ids.push_back(static_cast<int>(v));
-  return ids;
+  const auto w = weights_.to(torch::kCPU).contiguous();
+  MatXf wm(num_vertices(), num_joints());
+  std::memcpy(wm.data(), w.data_ptr<float>(), sizeof(float) * wm.size());
+  return body::face_vertex_ids(wm, to_matx3f(v_template_.to(torch::kCPU)), J_template_.to(torch::kCPU)[15][2].item<float>());
 }
 
 std::vector<int> SmplxModel::eyeball_face_ids() const {

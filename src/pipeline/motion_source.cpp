@@ -56,11 +56,7 @@ FrameRange FrameRange::parse(const std::string& text) {
   return r;
 }
 
-bool is_motion_sequence(const fs::path& source) {
-  std::error_code ec;
-  if (fs::is_directory(source, ec)) return true;
-  return source.extension() == ".npz" && !io::read_npz(source).count("global_orient");
-}
+bool is_motion_sequence(const fs::path& source) { return body::is_params_sequence(source); }
 
 std::vector<MotionFrame> load_motion(const fs::path& source, const body::SmplxModel& model, const FrameRange& range) {
   std::error_code ec;

@@ -180,7 +180,7 @@ TEST(CliFront, VersionAndHelpWithoutTheFullProgram) {
   EXPECT_EQ(shell(front + " frobnicate 2>/dev/null", &out), 2);
   EXPECT_EQ(shell(front + " 2>/dev/null", &out), 2);
   // Everything else needs the full program: a clear error when it is missing.
-  EXPECT_EQ(shell(front + " model-info m.npz 2>&1", &out), 1);
+  EXPECT_EQ(shell(front + " make-body-model --out m.npz 2>&1", &out), 1);
   EXPECT_NE(out.find("cannot run the full program /nonexistent/spa-cli"), std::string::npos) << out;
 }
 
@@ -200,7 +200,7 @@ TEST(CliFront, HelpIsWhatTheVerbsPrint) {
 
 TEST(CliFront, ForwardsArgumentsAndExitCodes) {
   std::string out;
-  EXPECT_EQ(shell(kFront + " model-info /nonexistent/model.npz 2>&1", &out), 1);
+  EXPECT_EQ(shell("SPA_FRONT_EXEC=1 " + kFront + " model-info /nonexistent/model.npz 2>&1", &out), 1);
   EXPECT_NE(out.find("does not exist"), std::string::npos) << out;
   EXPECT_EQ(shell(kFront + " bench nope 2>/dev/null", &out), 2);
 }
@@ -209,12 +209,12 @@ TEST(CliFront, OpenMpWaitsPassivelyWithoutAReExec) {
   // libgomp prints its settings at start with OMP_DISPLAY_ENV=verbose; passive waiting is a spin
   // count of 0 (the default spins 300,000 times). The front sets the policy before its exec.
   std::string out;
-  shell("env -u OMP_WAIT_POLICY OMP_DISPLAY_ENV=verbose " + kFront + " model-info /nonexistent.npz 2>&1", &out);
+  shell("env -u OMP_WAIT_POLICY SPA_FRONT_EXEC=1 OMP_DISPLAY_ENV=verbose " + kFront + " model-info /nonexistent.npz 2>&1", &out);
   EXPECT_NE(out.find("GOMP_SPINCOUNT = '0'"), std::string::npos) << out;
   EXPECT_EQ(out.find("OPENMP DISPLAY ENVIRONMENT BEGIN"), out.rfind("OPENMP DISPLAY ENVIRONMENT BEGIN"))
       << "libgomp started more than once: " << out;
   // An explicit policy wins.
-  shell("OMP_WAIT_POLICY=active OMP_DISPLAY_ENV=verbose " + kFront + " model-info /nonexistent.npz 2>&1", &out);
+  shell("OMP_WAIT_POLICY=active SPA_FRONT_EXEC=1 OMP_DISPLAY_ENV=verbose " + kFront + " model-info /nonexistent.npz 2>&1", &out);
   EXPECT_EQ(out.find("GOMP_SPINCOUNT = '0'"), std::string::npos) << out;
 }
 

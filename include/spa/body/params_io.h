@@ -2,21 +2,11 @@
 // global_orient 3, transl 3, body_pose 63, left/right_hand_pose 45 (axis-angle relative to the
 // hand mean), jaw_pose / leye_pose / reye_pose 3, expression, betas.
 #pragma once
-#include <map>
-#include <string>
-#include <vector>
-
+#include "spa/body/param_arrays.h"  // read_param_arrays: the file-reading half
 #include "spa/body/smplx_model.h"
 #include "spa/core/fs.h"
 
 namespace spa::body {
-
-// One parameter as read from a file: its shape and values (C order).
-struct ParamArray {
-  std::vector<int64_t> shape;
-  std::vector<double> values;
-};
-using ParamArrays = std::map<std::string, ParamArray>;
 
 // Reads .json (numbers or nested lists), .pkl (numpy arrays or lists) or .npz. Each key may be
 // (N,) or (B,N) (float32 or float64); every present key must agree on B. Missing keys are zero
@@ -24,9 +14,6 @@ using ParamArrays = std::map<std::string, ParamArray>;
 // NaN/inf are errors naming the file and key. betas / expression may be narrower than the
 // model's components (missing ones: model.num_betas() / num_expression() zeros).
 SmplxParams load_params(const fs::path& path, const SmplxModel& model);
-// The file-reading half of load_params: the known keys' arrays, no model needed (so a bad file
-// is rejected before a body model is loaded).
-ParamArrays read_param_arrays(const fs::path& path);
 // The conversion behind load_params, for values already in memory (source names them in errors).
 SmplxParams params_from_arrays(const ParamArrays& arrays, const std::string& source, const SmplxModel& model);
 

@@ -21,6 +21,11 @@ int part_of_joint(int j);
 std::vector<int> parse_part_names(const std::string& csv);
 // weights: [V,55] LBS weights -> [V] part ids (ties go to the lower part id).
 std::vector<int> vertex_parts_from_weights(const MatXf& weights);
+// Vertices of parts 4 and 5 (left and right hand).
+std::vector<int> hand_vertex_ids(const std::vector<int>& vertex_parts);
+// Face vertices of a model: the summed weight [V,55] of head, jaw and eyes (joints 15, 22, 23,
+// 24) is at least 0.5 and the rest vertex lies in front of the head joint (z > head_z = J_15.z).
+std::vector<int> face_vertex_ids(const MatXf& weights, const MatX3f& v_template, float head_z);
 // A distinct display colour per part (RGB), for --color-parts and label renders.
 std::array<uint8_t, 3> part_color(int part);
 

@@ -9,10 +9,10 @@
 #include <string>
 #include <vector>
 
+#include "spa/body/forward_options.h"
 #include "spa/core/fs.h"
 #include "spa/core/mesh.h"
 #include "spa/io/npz.h"
-
 
 namespace spa::body {
 
@@ -44,12 +44,6 @@ struct SmplxParams {
   // The names and tensors in X-Humans key order (betas, expression, global_orient, ...).
   std::vector<std::pair<std::string, torch::Tensor*>> fields();
   std::vector<std::pair<std::string, const torch::Tensor*>> fields() const;
-};
-
-struct SmplxForwardOptions {
-  bool pose_correctives = true;  // posedirs (SMPLX.md step 5)
-  bool flat_hand_mean = false;   // true: hand poses are absolute, hands_mean is not added
-  int num_pca_comps = 0;         // 0 = full 45-d hand poses; else nh PCA coefficients per hand
 };
 
 struct SmplxOutput {
