@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <cstring>
+#include <limits>
 
 #include "spa/core/error.h"
 
@@ -16,9 +17,31 @@ RTCDevice embree_device() {
   return device;
 }
 
+bool intersect1(RTCScene scene, const Eigen::Vector3f& org, const Eigen::Vector3f& dir, float tnear, RTCRayHit* rh) {
+  rh->ray.org_x = org.x(), rh->ray.org_y = org.y(), rh->ray.org_z = org.z();
+  rh->ray.dir_x = dir.x(), rh->ray.dir_y = dir.y(), rh->ray.dir_z = dir.z();
+  rh->ray.tnear = tnear, rh->ray.tfar = std::numeric_limits<float>::infinity();
+  rh->ray.mask = 0xFFFFFFFFu, rh->ray.flags = 0, rh->ray.time = 0, rh->ray.id = 0;
+  rh->hit.geomID = RTC_INVALID_GEOMETRY_ID, rh->hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+  RTCIntersectContext ctx;
+  rtcInitIntersectContext(&ctx);
+  rtcIntersect1(scene, &ctx, rh);
+  return rh->hit.geomID != RTC_INVALID_GEOMETRY_ID;
+}
+
 static void check_device(const char* what) {
   const RTCError e = rtcGetDeviceError(embree_device());
   SPA_CHECK(e == RTC_ERROR_NONE, "Embree: {} failed (RTCError {})", what, static_cast<int>(e));
+}
+
+// Commits geom, attaches it to scene as geometry id 0 and builds the BVH (`what` names the build in errors).
+static RTCScene commit_single(RTCScene scene, RTCGeometry geom, const char* what) {
+  rtcCommitGeometry(geom);
+  rtcAttachGeometryByID(scene, geom, 0);
+  rtcReleaseGeometry(geom);
+  rtcCommitScene(scene);
+  check_device(what);
+  return scene;
 }
 
 EmbreeScene EmbreeScene::triangles(const MatX3f& V, const MatX3i& F) {
@@ -43,12 +66,7 @@ EmbreeScene EmbreeScene::triangles(const MatX3f& V, const MatX3i& F) {
   check_device("allocating triangle buffers");
   std::memcpy(vb, V.data(), sizeof(float) * 3 * V.rows());
   for (int64_t i = 0; i < 3 * F.rows(); ++i) ib[i] = static_cast<unsigned>(F.data()[i]);
-  rtcCommitGeometry(geom);
-  rtcAttachGeometryByID(scene, geom, 0);
-  rtcReleaseGeometry(geom);
-  rtcCommitScene(scene);
-  check_device("building the triangle BVH");
-  return EmbreeScene(scene);
+  return EmbreeScene(commit_single(scene, geom, "building the triangle BVH"));
 }
 
 EmbreeScene EmbreeScene::spheres(const MatX3f& P, float radius) {
@@ -60,18 +78,9 @@ EmbreeScene EmbreeScene::spheres(const MatX3f& P, float radius) {
   auto* vb = static_cast<float*>(
       rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT4, 4 * sizeof(float), P.rows()));
   check_device("allocating point buffers");
-  for (int64_t i = 0; i < P.rows(); ++i) {
-    vb[4 * i + 0] = P(i, 0);
-    vb[4 * i + 1] = P(i, 1);
-    vb[4 * i + 2] = P(i, 2);
-    vb[4 * i + 3] = radius;
-  }
-  rtcCommitGeometry(geom);
-  rtcAttachGeometryByID(scene, geom, 0);
-  rtcReleaseGeometry(geom);
-  rtcCommitScene(scene);
-  check_device("building the point BVH");
-  return EmbreeScene(scene);
+  Eigen::Map<Eigen::Matrix<float, Eigen::Dynamic, 4, Eigen::RowMajor>>(vb, P.rows(), 4)
+      << P, Eigen::VectorXf::Constant(P.rows(), radius);
+  return EmbreeScene(commit_single(scene, geom, "building the point BVH"));
 }
 
 EmbreeScene::EmbreeScene(EmbreeScene&& o) noexcept : scene_(o.scene_) { o.scene_ = nullptr; }

@@ -3,7 +3,6 @@
 #include <ATen/Parallel.h>
 
 #include <algorithm>
-#include <limits>
 
 #include "spa/core/error.h"
 #include "spa/geometry/embree_scene.h"
@@ -31,7 +30,6 @@ std::vector<uint8_t> grid_inside(const MatX3f& V, const MatX3i& F, const GridSpe
     const float step = extent * 1e-6f;  // skip past a hit; a second triangle at the same t is the same crossing
     at::parallel_for(0, int64_t(g.n[b]) * g.n[c], 16, [&](int64_t l0, int64_t l1) {
       std::vector<float> hits;
-      RTCIntersectContext ctx;
       for (int64_t line = l0; line < l1; ++line) {
         int idx[3];
         idx[b] = static_cast<int>(line % g.n[b]);
@@ -43,14 +41,7 @@ std::vector<uint8_t> grid_inside(const MatX3f& V, const MatX3i& F, const GridSpe
         float tnear = 0;
         for (int guard = 0; guard < 100000; ++guard) {
           RTCRayHit rh;
-          rh.ray.org_x = org.x(), rh.ray.org_y = org.y(), rh.ray.org_z = org.z();
-          rh.ray.dir_x = a == 0, rh.ray.dir_y = a == 1, rh.ray.dir_z = a == 2;
-          rh.ray.tnear = tnear, rh.ray.tfar = std::numeric_limits<float>::infinity();
-          rh.ray.mask = 0xFFFFFFFFu, rh.ray.flags = 0, rh.ray.time = 0, rh.ray.id = 0;
-          rh.hit.geomID = RTC_INVALID_GEOMETRY_ID, rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
-          rtcInitIntersectContext(&ctx);
-          rtcIntersect1(scene.scene(), &ctx, &rh);
-          if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) break;
+          if (!intersect1(scene.scene(), org, Eigen::Vector3f::Unit(a), tnear, &rh)) break;
           hits.push_back(rh.ray.tfar);
           tnear = rh.ray.tfar + step;
         }

@@ -5,7 +5,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <limits>
 
 #include "spa/core/error.h"
 #include "spa/geometry/embree_scene.h"
@@ -62,7 +61,6 @@ Image trace(RTCScene scene, const Camera& cam, const RenderOptions& o, const Sha
   Image img(W, H, C);
   const Eigen::Vector3f bg = rgb01(o.background);
   at::parallel_for(0, H, 1, [&](int64_t y0, int64_t y1) {
-    RTCIntersectContext ctx;
     for (int64_t y = y0; y < y1; ++y)
       for (int x = 0; x < W; ++x) {
         Eigen::Vector3f sum = Eigen::Vector3f::Zero();
@@ -72,14 +70,7 @@ Image trace(RTCScene scene, const Camera& cam, const RenderOptions& o, const Sha
             Eigen::Vector3f org, dir;
             cam.ray(x + (sx + 0.5f) / S, static_cast<float>(y) + (sy + 0.5f) / S, &org, &dir);
             RTCRayHit rh;
-            rh.ray.org_x = org.x(), rh.ray.org_y = org.y(), rh.ray.org_z = org.z();
-            rh.ray.dir_x = dir.x(), rh.ray.dir_y = dir.y(), rh.ray.dir_z = dir.z();
-            rh.ray.tnear = 0, rh.ray.tfar = std::numeric_limits<float>::infinity();
-            rh.ray.mask = 0xFFFFFFFFu, rh.ray.flags = 0, rh.ray.time = 0, rh.ray.id = 0;
-            rh.hit.geomID = RTC_INVALID_GEOMETRY_ID, rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
-            rtcInitIntersectContext(&ctx);
-            rtcIntersect1(scene, &ctx, &rh);
-            if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) continue;
+            if (!geometry::intersect1(scene, org, dir, 0, &rh)) continue;
             sum += shade(rh, dir).cwiseMax(0.0f).cwiseMin(1.0f);
             ++hits;
           }
@@ -140,9 +131,9 @@ Image render_mesh(const Mesh& mesh, const RenderOptions& o) {
   const bool has_tex = mesh.has_uvs() && !mesh.texture.empty();
   SPA_CHECK(mode != ColorMode::Texture || has_tex, "render_mesh: colour mode 'texture' needs uvs and a texture image");
   if (mode == ColorMode::Vertex && !mesh.has_colors()) mode = has_tex ? ColorMode::Texture : ColorMode::Grey;
+  const MatX3i& UF = mesh.face_uvs.rows() ? mesh.face_uvs : mesh.faces;
   if (mode == ColorMode::Texture) {
     const int64_t T = mesh.uvs.rows();
-    const MatX3i& UF = mesh.face_uvs.rows() ? mesh.face_uvs : mesh.faces;
     SPA_CHECK(UF.rows() == mesh.num_faces(), "render_mesh: face_uvs has {} rows, expected {} (one per face)", UF.rows(),
               mesh.num_faces());
     SPA_CHECK(UF.minCoeff() >= 0 && UF.maxCoeff() < T, "render_mesh: uv indices out of range (uvs has {} rows)", T);
@@ -152,7 +143,6 @@ Image render_mesh(const Mesh& mesh, const RenderOptions& o) {
   const Eigen::AlignedBox3f box = o.frame_box.isEmpty() ? geometry::vertex_box(mesh.vertices) : o.frame_box;
   const Camera cam = render_camera(box, o);
   const MatX3i& F = mesh.faces;
-  const MatX3i& UF = mesh.face_uvs.rows() ? mesh.face_uvs : mesh.faces;
   return trace(scene.scene(), cam, o, [&](const RTCRayHit& rh, const Eigen::Vector3f& dir) -> Eigen::Vector3f {
     const int64_t f = rh.hit.primID;
     const float w[3] = {1 - rh.hit.u - rh.hit.v, rh.hit.u, rh.hit.v};

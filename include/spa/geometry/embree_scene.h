@@ -10,6 +10,10 @@ namespace spa::geometry {
 // The process-wide Embree device (created on first use; Embree's own thread pool builds the BVH).
 RTCDevice embree_device();
 
+// Casts one ray from org along dir over [tnear, inf) through a committed scene; true on a hit,
+// whose distance (ray.tfar), primitive and barycentrics rh then holds.
+bool intersect1(RTCScene scene, const Eigen::Vector3f& org, const Eigen::Vector3f& dir, float tnear, RTCRayHit* rh);
+
 class EmbreeScene {
  public:
   // vertices: [V,3], faces: [F,3] (indices checked against V). Geometry id 0.
