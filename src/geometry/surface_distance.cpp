@@ -99,10 +99,9 @@ VolumeIou volumetric_iou(const Mesh& pred, const Mesh& gt, int n, const std::fun
   grid.n[0] = grid.n[1] = grid.n[2] = n;
   const std::vector<uint8_t> a = grid_inside(pred.vertices, pred.faces, grid);
   const std::vector<uint8_t> b = grid_inside(gt.vertices, gt.faces, grid);
-  int64_t inter = 0, uni = 0;
-  if (mask) {
-    // The mask only matters where either solid is; evaluating it there keeps the KD-tree queries few.
-    std::vector<uint8_t> in_mask(grid.count(), 0);
+  // The mask only matters where either solid is; evaluating it there keeps the KD-tree queries few.
+  std::vector<uint8_t> in_mask(grid.count(), mask ? 0 : 1);
+  if (mask)
     at::parallel_for(0, grid.n[2], 1, [&](int64_t k0, int64_t k1) {
       for (int k = static_cast<int>(k0); k < k1; ++k)
         for (int j = 0; j < grid.n[1]; ++j)
@@ -111,11 +110,9 @@ VolumeIou volumetric_iou(const Mesh& pred, const Mesh& gt, int n, const std::fun
             if (a[c] || b[c]) in_mask[c] = (*mask)(grid.center(i, j, k)) ? 1 : 0;
           }
     });
-    for (int64_t c = 0; c < grid.count(); ++c)
-      if (in_mask[c]) inter += a[c] && b[c], uni += a[c] || b[c];
-  } else {
-    for (int64_t c = 0; c < grid.count(); ++c) inter += a[c] && b[c], uni += a[c] || b[c];
-  }
+  int64_t inter = 0, uni = 0;
+  for (int64_t c = 0; c < grid.count(); ++c)
+    if (in_mask[c]) inter += a[c] && b[c], uni += a[c] || b[c];
   VolumeIou r;
   r.iou = uni > 0 ? static_cast<double>(inter) / uni : 0.0;
   r.cells = grid.count();
