@@ -6,6 +6,7 @@
 #include <cstdio>
 
 #include "spa/core/log.h"
+#include "spa/core/stopwatch.h"
 
 namespace spa {
 
@@ -24,9 +25,7 @@ Progress::~Progress() {
   if (!finished_) finish(status_);
 }
 
-double Progress::elapsed_s() const {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
-}
+double Progress::elapsed_s() const { return since(start_); }
 
 void Progress::tick(int64_t n, const std::string& status) { set(done_ + n, status); }
 

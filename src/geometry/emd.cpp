@@ -4,7 +4,6 @@
 #include <lemon/network_simplex.h>
 #include <lemon/smart_graph.h>
 
-#include <chrono>
 #include <cmath>
 #include <atomic>
 #include <limits>
@@ -12,6 +11,7 @@
 #include <random>
 
 #include "spa/core/error.h"
+#include "spa/core/stopwatch.h"
 #include "spa/geometry/knn.h"
 #include "spa/geometry/priced_kd_tree.h"
 
@@ -209,7 +209,7 @@ std::vector<int32_t> auction_assign(const float* x, const float* y, int64_t n, c
     if (last) eps = eps_final;
     const double slack = o.certificate_slack * eps;
     ++phases;
-    const auto phase_t0 = std::chrono::steady_clock::now();
+    const auto phase_t0 = Clock::now();
     const int64_t phase_searches0 = fallback;
     // A new phase keeps every pair that is already eps-happy at the new eps (its object is within
     // eps of the bidder's best at the current prices) and re-auctions only the others; a full
@@ -265,8 +265,7 @@ std::vector<int32_t> auction_assign(const float* x, const float* y, int64_t n, c
       ++phase_bids;
     }
     bids += phase_bids;
-    log.push_back({eps / scale, started, phase_bids, tail_bids, fallback - phase_searches0,
-                   std::chrono::duration<double>(std::chrono::steady_clock::now() - phase_t0).count()});
+    log.push_back({eps / scale, started, phase_bids, tail_bids, fallback - phase_searches0, since(phase_t0)});
     if (budget_hit || last) break;
     eps /= o.eps_factor;
   }
@@ -470,7 +469,7 @@ torch::Tensor solve_batch(const torch::Tensor& x, const torch::Tensor& y, Method
             "emd_assignment: cost must be \"euclidean\" or \"squared\", got \"{}\"", o.cost);
   const int64_t B = x.size(0), N = x.size(1), M = y.size(1);
   SPA_CHECK(N == 0 || M > 0, "emd_assignment: y is empty but x has {} points", N);
-  const auto t0 = std::chrono::steady_clock::now();
+  const auto t0 = Clock::now();
   torch::NoGradGuard no_grad;
   auto xc = x.detach().to(torch::kCPU, torch::kFloat32).contiguous();
   auto yc = y.detach().to(torch::kCPU, torch::kFloat32).contiguous();
@@ -534,7 +533,7 @@ torch::Tensor solve_batch(const torch::Tensor& x, const torch::Tensor& y, Method
       stats->lower_bound += s.lower_bound;
       add_phase_log(stats->phase_log, s.phase_log);
     }
-    stats->seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    stats->seconds += since(t0);
   }
   return phi.to(x.device());
 }

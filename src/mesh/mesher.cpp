@@ -2,13 +2,13 @@
 
 #include <ATen/Parallel.h>
 
-#include <chrono>
 #include <cmath>
 #include <numeric>
 
 #include "heap_probe.h"
 #include "spa/core/error.h"
 #include "spa/core/log.h"
+#include "spa/core/stopwatch.h"
 #include "spa/geometry/knn.h"
 #include "spa/mesh/marching_cubes.h"
 #include "spa/mesh/open3d_plugin.h"
@@ -18,10 +18,6 @@
 
 namespace spa::mesh {
 namespace {
-
-double now_s() {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
-}
 
 void validate_input(const MatX3f& points, const MatX3f& normals) {
   SPA_CHECK(points.rows() >= kMinPoints, "reconstruct_surface: got {} points, need at least {}", points.rows(),

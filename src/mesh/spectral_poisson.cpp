@@ -3,21 +3,17 @@
 #include <ATen/Parallel.h>
 #include <fftw3.h>
 
-#include <chrono>
 #include <cmath>
 #include <map>
 #include <mutex>
 #include <tuple>
 
 #include "spa/core/error.h"
+#include "spa/core/stopwatch.h"
 #include "spa/geometry/knn.h"
 
 namespace spa::mesh {
 namespace {
-
-double now_s() {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
-}
 
 // FFTW plans for in-place 3-D real transforms, cached by size: planning costs tens of ms and a
 // posed body keeps hitting the same few FFT-friendly sizes from frame to frame.
