@@ -7,20 +7,7 @@ namespace spa::nn {
 // The options' JSON keys (core/json.h SPA_JSON_*).
 #define SPA_COLOR_AE_FIELDS(X) X(width) X(depth) X(feature_dim) X(weight_norm)
 
-ColorAutoencoderOptions ColorAutoencoderOptions::from_json(const Json& j) { return from_json(j, ColorAutoencoderOptions{}); }
-
-ColorAutoencoderOptions ColorAutoencoderOptions::from_json(const Json& j, const ColorAutoencoderOptions& d) {
-  check_json_keys(j, SPA_JSON_KEYS(SPA_COLOR_AE_FIELDS), "color_autoencoder options");
-  ColorAutoencoderOptions o = d;
-  SPA_JSON_READ(SPA_COLOR_AE_FIELDS, j, o, "color_autoencoder options");
-  return o;
-}
-
-Json ColorAutoencoderOptions::to_json() const {
-  Json j = Json::object();
-  SPA_JSON_WRITE(SPA_COLOR_AE_FIELDS, *this, j);
-  return j;
-}
+SPA_JSON_OPTIONS(ColorAutoencoderOptions, SPA_COLOR_AE_FIELDS, "color_autoencoder options")
 
 namespace {
 MlpOptions color_mlp(const ColorAutoencoderOptions& o, int in, int out) {

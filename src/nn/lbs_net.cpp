@@ -8,20 +8,7 @@ namespace spa::nn {
 #define SPA_LBS_NET_FIELDS(X)                                                                 \
   X(width) X(depth) X(input_scale) X(frequencies) X(skip_layers) X(weight_norm) X(soft_blend)
 
-LbsNetOptions LbsNetOptions::from_json(const Json& j) { return from_json(j, LbsNetOptions{}); }
-
-LbsNetOptions LbsNetOptions::from_json(const Json& j, const LbsNetOptions& d) {
-  check_json_keys(j, SPA_JSON_KEYS(SPA_LBS_NET_FIELDS), "lbs_net options");
-  LbsNetOptions o = d;
-  SPA_JSON_READ(SPA_LBS_NET_FIELDS, j, o, "lbs_net options");
-  return o;
-}
-
-Json LbsNetOptions::to_json() const {
-  Json j = Json::object();
-  SPA_JSON_WRITE(SPA_LBS_NET_FIELDS, *this, j);
-  return j;
-}
+SPA_JSON_OPTIONS(LbsNetOptions, SPA_LBS_NET_FIELDS, "lbs_net options")
 
 LbsNetImpl::LbsNetImpl(const LbsNetOptions& o, const std::vector<int>& parents) : options_(o), softmax_(parents) {
   MlpOptions m;

@@ -17,20 +17,7 @@ namespace {
 bool contains(const std::vector<int>& v, int x) { return std::find(v.begin(), v.end(), x) != v.end(); }
 }  // namespace
 
-MlpOptions MlpOptions::from_json(const Json& j) { return from_json(j, MlpOptions{}); }
-
-MlpOptions MlpOptions::from_json(const Json& j, const MlpOptions& d) {
-  check_json_keys(j, SPA_JSON_KEYS(SPA_MLP_FIELDS), "mlp options");
-  MlpOptions o = d;
-  SPA_JSON_READ(SPA_MLP_FIELDS, j, o, "mlp options");
-  return o;
-}
-
-Json MlpOptions::to_json() const {
-  Json j = Json::object();
-  SPA_JSON_WRITE(SPA_MLP_FIELDS, *this, j);
-  return j;
-}
+SPA_JSON_OPTIONS(MlpOptions, SPA_MLP_FIELDS, "mlp options")
 
 MlpImpl::MlpImpl(const MlpOptions& o) : options_(o), enc_dim_(encoded_dim(o.in_dim, o.frequencies)) {
   SPA_CHECK(o.in_dim > 0 && o.out_dim > 0 && o.width > 0 && o.depth >= 0,
@@ -49,9 +36,8 @@ MlpImpl::MlpImpl(const MlpOptions& o) : options_(o), enc_dim_(encoded_dim(o.in_d
   for (int l = 0; l < L; ++l) {
     int out = contains(o.skip_layers, l + 1) ? dims[l + 1] - enc_dim_ : dims[l + 1];
     SPA_CHECK(out > 0, "Mlp: width {} is too small for a skip of {} encoded dims", o.width, enc_dim_);
-    int in = dims[l];
-    if (contains(o.skip_layers, l)) in = dims[l];  // (width - enc) + enc
-    if (contains(o.cond_layers, l)) in += o.cond_dim;
+    // A skip layer's input, (width - enc) + enc, is dims[l] as well.
+    const int in = dims[l] + (contains(o.cond_layers, l) ? o.cond_dim : 0);
     layers_.push_back(register_module("lin" + std::to_string(l), WnLinear(in, out, o.weight_norm)));
   }
 }

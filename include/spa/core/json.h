@@ -62,6 +62,8 @@ void read_json_field(const Json& j, const char* key, T& dst, const std::string& 
 //   SPA_JSON_WRITE(FIELDS, object, json)      json[key] = object.member for every field
 //   SPA_JSON_READ(FIELDS, json, object, what) object.member = json[key] for the keys present
 //                                             (read_json_field; `what` names the options in errors)
+//   SPA_JSON_OPTIONS(T, FIELDS, what)         defines T::from_json(j), T::from_json(j, defaults)
+//                                             (keys checked, then read over the defaults) and T::to_json()
 #define SPA_JSON_KEY_(f) #f,
 #define SPA_JSON_KEYS(FIELDS) (std::vector<std::string>{FIELDS(SPA_JSON_KEY_)})
 #define SPA_JSON_WRITE_(f) spa_json_out_[#f] = spa_json_src_.f;
@@ -79,3 +81,16 @@ void read_json_field(const Json& j, const char* key, T& dst, const std::string& 
     const std::string spa_json_what_ = (what);    \
     FIELDS(SPA_JSON_READ_)                        \
   } while (0)
+#define SPA_JSON_OPTIONS(T, FIELDS, what)                                   \
+  T T::from_json(const ::spa::Json& j) { return from_json(j, T{}); }        \
+  T T::from_json(const ::spa::Json& j, const T& defaults) {                 \
+    ::spa::check_json_keys(j, SPA_JSON_KEYS(FIELDS), what);                 \
+    T o = defaults;                                                         \
+    SPA_JSON_READ(FIELDS, j, o, what);                                      \
+    return o;                                                               \
+  }                                                                         \
+  ::spa::Json T::to_json() const {                                          \
+    ::spa::Json j = ::spa::Json::object();                                  \
+    SPA_JSON_WRITE(FIELDS, *this, j);                                       \
+    return j;                                                               \
+  }

@@ -42,7 +42,6 @@ class MlpImpl : public torch::nn::Module {
   // undefined when cond_dim = 0. Returns [...,out_dim] (no output activation).
   torch::Tensor forward(const torch::Tensor& x, const torch::Tensor& cond = {});
   const MlpOptions& options() const { return options_; }
-  int encoded_input_dim() const { return enc_dim_; }
 
  private:
   MlpOptions options_;

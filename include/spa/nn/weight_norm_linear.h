@@ -15,8 +15,6 @@ class WnLinearImpl : public torch::nn::Module {
   WnLinearImpl(int64_t in_features, int64_t out_features, bool weight_norm = true);
   torch::Tensor forward(const torch::Tensor& x);  // [...,in] -> [...,out]
   torch::Tensor weight() const;                   // the effective [out,in] weight
-  int64_t in_features() const { return in_; }
-  int64_t out_features() const { return out_; }
 
  private:
   int64_t in_, out_;
