@@ -45,19 +45,10 @@ PyValue PyValue::make_dict(Dict items) {
 }
 
 const char* PyValue::kind_name() const {
-  switch (kind_) {
-    case Kind::None: return "None";
-    case Kind::Bool: return "bool";
-    case Kind::Int: return "int";
-    case Kind::Float: return "float";
-    case Kind::Str: return "str";
-    case Kind::Bytes: return "bytes";
-    case Kind::List: return "list";
-    case Kind::Tuple: return "tuple";
-    case Kind::Dict: return "dict";
-    case Kind::Array: return "numpy array";
-  }
-  return "?";
+  static const char* const names[] = {"None", "bool",  "int",   "float", "str",
+                                      "bytes", "list", "tuple", "dict", "numpy array"};  // in Kind order
+  static_assert(std::size(names) == static_cast<size_t>(Kind::Array) + 1);
+  return names[static_cast<int>(kind_)];
 }
 
 bool PyValue::as_bool() const {
@@ -164,20 +155,10 @@ struct Node {
 };
 
 const char* nk_name(NK k) {
-  switch (k) {
-    case NK::None: return "None";
-    case NK::Bool: return "bool";
-    case NK::Int: return "int";
-    case NK::Float: return "float";
-    case NK::Str: return "str";
-    case NK::Bytes: return "bytes";
-    case NK::List: return "list";
-    case NK::Tuple: return "tuple";
-    case NK::Dict: return "dict";
-    case NK::Global: return "global";
-    case NK::Object: return "object";
-  }
-  return "?";
+  static const char* const names[] = {"None", "bool",  "int",  "float",  "str",   "bytes",
+                                      "list", "tuple", "dict", "global", "object"};  // in NK order
+  static_assert(std::size(names) == static_cast<size_t>(NK::Object) + 1);
+  return names[static_cast<int>(k)];
 }
 
 bool starts_with(const std::string& s, const std::string& p) { return s.compare(0, p.size(), p) == 0; }
@@ -330,6 +311,11 @@ class Vm {
     nodes_[id].i = v;
     return id;
   }
+  NodeId make_float(double v) {
+    const NodeId id = make(NK::Float);
+    nodes_[id].f = v;
+    return id;
+  }
   NodeId make_str(std::string s, NK k) {
     charge(s.size(), "a string");
     const NodeId id = make(k);
@@ -346,15 +332,14 @@ class Vm {
     charge_slots(1, "the stack");
     stack_.push_back(id);
   }
-  NodeId pop() {
-    if (stack_.size() <= (marks_.empty() ? 0 : marks_.back())) fail("stack underflow");
-    const NodeId id = stack_.back();
-    stack_.pop_back();
-    return id;
-  }
   NodeId top() {
     if (stack_.size() <= (marks_.empty() ? 0 : marks_.back())) fail("stack underflow");
     return stack_.back();
+  }
+  NodeId pop() {
+    const NodeId id = top();
+    stack_.pop_back();
+    return id;
   }
   std::vector<NodeId> pop_mark() {
     if (marks_.empty()) fail("no MARK on the stack");
@@ -629,9 +614,7 @@ class Vm {
           char* end = nullptr;
           const double v = std::strtod(s.c_str(), &end);
           if (s.empty() || end != s.c_str() + s.size()) fail("bad float literal '{}'", s);
-          const NodeId id = make(NK::Float);
-          node(id).f = v;
-          push(id);
+          push(make_float(v));
           break;
         }
         case 'G': {
@@ -641,9 +624,7 @@ class Vm {
           pos_ += 8;
           double v;
           std::memcpy(&v, &bits, 8);
-          const NodeId id = make(NK::Float);
-          node(id).f = v;
-          push(id);
+          push(make_float(v));
           break;
         }
         case 'S': push(make_str(parse_string_repr(line()), NK::Str)); break;
@@ -749,13 +730,10 @@ class Vm {
           push(call(fn, args, false));
           break;
         }
+        case 0x92:  // NEWOBJ_EX: drop the kwargs, then as NEWOBJ
+          pop();
+          [[fallthrough]];
         case 0x81: {  // NEWOBJ
-          const NodeId args = pop(), cls = pop();
-          push(call(cls, args, true));
-          break;
-        }
-        case 0x92: {  // NEWOBJ_EX
-          pop();      // kwargs
           const NodeId args = pop(), cls = pop();
           push(call(cls, args, true));
           break;

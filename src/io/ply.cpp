@@ -169,6 +169,13 @@ class Reader {
     if (!(c >= 0) || c > 1e6 || c != std::floor(c)) fail("bad list length {}", c);
     return static_cast<int64_t>(c);
   }
+  // One property of a row: its value, or for a list 0 (its items are read and dropped).
+  double read_property(const Property& p) {
+    if (!p.is_list) return read_value(p.type);
+    const int64_t c = read_count(p.count_type);
+    for (int64_t k = 0; k < c; ++k) read_value(p.type);
+    return 0;
+  }
 
   size_t min_row_bytes(const Element& e) const {
     if (format_ == Format::Ascii) return 0;
@@ -189,14 +196,7 @@ class Reader {
     if (e.name == "vertex") return read_vertices(e);
     if (e.name == "face") return read_faces(e);
     for (int64_t i = 0; i < e.count; ++i)
-      for (const Property& p : e.props) {
-        if (p.is_list) {
-          const int64_t c = read_count(p.count_type);
-          for (int64_t k = 0; k < c; ++k) read_value(p.type);
-        } else {
-          read_value(p.type);
-        }
-      }
+      for (const Property& p : e.props) read_property(p);
   }
 
   void read_vertices(const Element& e) {
@@ -247,16 +247,7 @@ class Reader {
     }
     std::vector<double> vals(e.props.size());
     for (int64_t i = 0; i < n; ++i) {
-      for (size_t k = 0; k < e.props.size(); ++k) {
-        const Property& p = e.props[k];
-        if (p.is_list) {
-          const int64_t c = read_count(p.count_type);
-          for (int64_t q = 0; q < c; ++q) read_value(p.type);
-          vals[k] = 0;
-        } else {
-          vals[k] = read_value(p.type);
-        }
-      }
+      for (size_t k = 0; k < e.props.size(); ++k) vals[k] = read_property(e.props[k]);
       mesh_.vertices.row(i) << float(vals[ix]), float(vals[iy]), float(vals[iz]);
       if (normals) mesh_.normals.row(i) << float(vals[inx]), float(vals[iny]), float(vals[inz]);
       if (colors) {
@@ -293,15 +284,11 @@ class Reader {
     for (int64_t i = 0; i < e.count; ++i) {
       for (size_t k = 0; k < e.props.size(); ++k) {
         const Property& p = e.props[k];
-        if (!p.is_list) {
-          read_value(p.type);
+        if (static_cast<int>(k) != il) {
+          read_property(p);
           continue;
         }
         const int64_t c = read_count(p.count_type);
-        if (static_cast<int>(k) != il) {
-          for (int64_t q = 0; q < c; ++q) read_value(p.type);
-          continue;
-        }
         if (static_cast<size_t>(c) > poly.size()) meter_.charge(static_cast<uint64_t>(c) - poly.size(), 8, "a polygon");
         if (c > 3) meter_.charge(static_cast<uint64_t>(c - 3), kTriangleBytes, "a polygon's triangles");
         poly.resize(static_cast<size_t>(c));
