@@ -1,9 +1,8 @@
 #include "spa/data/amass.h"
 
-#include <cstring>
-
 #include "spa/body/rotation.h"
 #include "spa/core/error.h"
+#include "spa/core/torch_eigen.h"
 #include "spa/io/npy_torch.h"
 #include "spa/io/npz.h"
 
@@ -158,12 +157,8 @@ ScanFrame body_model_frame(const body::SmplxParams& params, const body::SmplxMod
   fr.take = take;
   fr.frame_id = frame_id;
   fr.params = params;
-  const torch::Tensor v = model.forward(params.to(model.device())).vertices[0].to(torch::kCPU, torch::kFloat).contiguous();
-  fr.scan.vertices.resize(v.size(0), 3);
-  std::memcpy(fr.scan.vertices.data(), v.data_ptr<float>(), sizeof(float) * static_cast<size_t>(v.numel()));
-  const torch::Tensor f = model.faces().to(torch::kCPU, torch::kInt).contiguous();
-  fr.scan.faces.resize(f.size(0), 3);
-  std::memcpy(fr.scan.faces.data(), f.data_ptr<int32_t>(), sizeof(int32_t) * static_cast<size_t>(f.numel()));
+  fr.scan.vertices = to_matx3f(model.forward(params.to(model.device())).vertices[0]);
+  fr.scan.faces = to_matx3i(model.faces());
   fr.scan.normals = per_vertex_normals(fr.scan.vertices, fr.scan.faces);
   return fr;
 }

@@ -9,6 +9,7 @@
 #include "spa/data/atlas_convention.h"
 #include "spa/core/error.h"
 #include "spa/core/log.h"
+#include "spa/core/torch_eigen.h"
 #include "spa/data/regions.h"
 #include "spa/io/npy.h"
 #include "spa/io/obj.h"
@@ -249,9 +250,7 @@ ScanFrame load_frame(const FrameRef& ref, const body::SmplxModel& model, const L
             fr.params.batch());
   if (opt.regions) {
     torch::NoGradGuard no_grad;
-    const torch::Tensor v = model.forward(fr.params.to(model.device())).vertices[0].to(torch::kCPU).contiguous();
-    MatX3f posed(v.size(0), 3);
-    std::memcpy(posed.data(), v.data_ptr<float>(), sizeof(float) * static_cast<size_t>(v.numel()));
+    const MatX3f posed = to_matx3f(model.forward(fr.params.to(model.device())).vertices[0]);
     fr.regions = region_labels(fr.scan.vertices, posed, smplx_vertex_regions(model));
   }
   return fr;

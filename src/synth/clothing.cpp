@@ -33,10 +33,7 @@ MatXf to_matxf(const torch::Tensor& t) {
 // [55,12]: the top 3 rows of every A_j, row-major, so that [V,55] x [55,12] gives each vertex's
 // blended 3x4 transform.
 MatXf flat_transforms(const torch::Tensor& A) {
-  const torch::Tensor a = A.detach().to(torch::kCPU, torch::kFloat).reshape({-1, 4, 4}).slice(1, 0, 3).contiguous();
-  MatXf m(a.size(0), 12);
-  std::memcpy(m.data(), a.data_ptr<float>(), sizeof(float) * static_cast<size_t>(a.numel()));
-  return m;
+  return to_matxf(A.reshape({-1, 4, 4}).slice(1, 0, 3).reshape({-1, 12}));
 }
 
 Eigen::Vector3f rgb(int r, int g, int b) { return Eigen::Vector3f(r, g, b) / 255.0f; }
@@ -127,9 +124,7 @@ ClothedTemplate build_clothed_template(const body::SmplxModel& model, const torc
   const MatX3f v_shaped = to_matx3f(rest_out.v_shaped[0]);
   t.rest_joints = to_matx3f(rest_out.rest_joints[0]);
   const MatXf W0 = to_matxf(model.lbs_weights());
-  const torch::Tensor f64 = model.faces().to(torch::kCPU, torch::kInt).contiguous();
-  MatX3i F0(f64.size(0), 3);
-  std::memcpy(F0.data(), f64.data_ptr<int32_t>(), sizeof(int32_t) * static_cast<size_t>(f64.numel()));
+  const MatX3i F0 = to_matx3i(model.faces());
 
   const bool dress = o.outfit == "dress", clothed = o.outfit != "none";
   const int ring_segments = 96, rings = 16;

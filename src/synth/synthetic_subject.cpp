@@ -1,6 +1,5 @@
 #include "spa/synth/synthetic_subject.h"
 
-#include <cstring>
 #include <cmath>
 #include <sstream>
 
@@ -16,6 +15,7 @@
 #include "spa/synth/pose_sequence.h"
 #include "spa/data/regions.h"
 #include "spa/core/rng.h"
+#include "spa/core/torch_eigen.h"
 #include "spa/data/xhumans.h"
 #include "spa/io/image_io.h"
 #include "spa/io/npy.h"
@@ -93,13 +93,6 @@ body::SmplxParams params_from_sequence(const std::vector<PoseFrame>& seq, const 
   return p;
 }
 
-MatX3f rows3(const torch::Tensor& t) {
-  const torch::Tensor c = t.detach().to(torch::kCPU, torch::kFloat).contiguous().view({-1, 3});
-  MatX3f m(c.size(0), 3);
-  std::memcpy(m.data(), c.data_ptr<float>(), sizeof(float) * static_cast<size_t>(c.numel()));
-  return m;
-}
-
 const char* kReadme = R"(Ground truth of a synthetic subject (written by `spa make-subject`); a real data set cannot give it.
 
 canonical_scan.ply  The clothed surface in the canonical pose (zero pose, the subject's mean
@@ -162,9 +155,7 @@ void make_subject(const body::SmplxModel& model, const fs::path& model_path, con
   // X-Humans pickles the atlas flipped top-bottom (row 0 = v 0); the JPEG keeps the OBJ convention.
   const Image atlas_raw = xhumans_atlas_to_image(texture);
   const io::PyValue atlas_value(io::make_npy<uint8_t>({atlas_raw.height, atlas_raw.width, 3}, atlas_raw.pixels.data()));
-  const torch::Tensor body_faces_t = model.faces().to(torch::kCPU, torch::kInt).contiguous();
-  MatX3i body_faces(body_faces_t.size(0), 3);
-  std::memcpy(body_faces.data(), body_faces_t.data_ptr<int32_t>(), sizeof(int32_t) * static_cast<size_t>(body_faces_t.numel()));
+  const MatX3i body_faces = to_matx3i(model.faces());
   // Capture scans keep the skirt's inside, which a rig sees in part and X-Humans scans carry.
   std::vector<char> skirt_faces(static_cast<size_t>(tpl.faces.rows()), 0);
   for (int64_t fi = 0; fi < tpl.faces.rows(); ++fi) {
@@ -310,7 +301,7 @@ void make_subject(const body::SmplxModel& model, const fs::path& model_path, con
         const body::SmplxParams pf = params.index(f);
         body::save_params_pkl(dir / "SMPLX" / fmt::format("mesh-f{}_smplx.pkl", id), pf);
         Mesh body_mesh;
-        body_mesh.vertices = rows3(verts[f]);
+        body_mesh.vertices = to_matx3f(verts[f]);
         body_mesh.faces = body_faces;
         body_mesh.normals = per_vertex_normals(body_mesh.vertices, body_mesh.faces);
         io::write_ply(dir / "SMPLX" / fmt::format("mesh-f{}_smplx.ply", id), body_mesh);
