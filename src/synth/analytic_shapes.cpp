@@ -77,24 +77,15 @@ float AnalyticShape::distance(const V3& p) const {
   return d;
 }
 
-V3 AnalyticShape::box_min() const {
-  V3 m = V3::Constant(1e9f);
+Eigen::AlignedBox3f AnalyticShape::box() const {
+  Eigen::AlignedBox3f box(V3::Constant(1e9f), V3::Constant(-1e9f));
   for (const auto& s : parts) {
     V3 lo, hi;
     bounds(s, &lo, &hi);
-    m = m.cwiseMin(lo);
+    box.min() = box.min().cwiseMin(lo);
+    box.max() = box.max().cwiseMax(hi);
   }
-  return m;
-}
-
-V3 AnalyticShape::box_max() const {
-  V3 m = V3::Constant(-1e9f);
-  for (const auto& s : parts) {
-    V3 lo, hi;
-    bounds(s, &lo, &hi);
-    m = m.cwiseMax(hi);
-  }
-  return m;
+  return box;
 }
 
 AnalyticShape make_analytic_shape(const std::string& name) {
@@ -152,7 +143,8 @@ AnalyticShape make_analytic_shape(const std::string& name) {
 
 Mesh mesh_analytic_shape(const AnalyticShape& shape, double h) {
   SPA_CHECK(h > 0, "mesh_analytic_shape: voxel size {} must be positive", h);
-  const V3 lo = shape.box_min().array() - float(3 * h), hi = shape.box_max().array() + float(3 * h);
+  const Eigen::AlignedBox3f box = shape.box();
+  const V3 lo = box.min().array() - float(3 * h), hi = box.max().array() + float(3 * h);
   std::array<int, 3> dims;
   for (int d = 0; d < 3; ++d) dims[d] = static_cast<int>(std::ceil((hi[d] - lo[d]) / h)) + 1;
   const int64_t sj = dims[2], si = int64_t(dims[1]) * dims[2];

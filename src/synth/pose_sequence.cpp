@@ -10,7 +10,6 @@ namespace spa::synth {
 
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 constexpr int kJoints = 55;
 // SMPL-X joints used below (SMPLX.md).
 enum J {
@@ -41,7 +40,7 @@ Pose base_pose() {
 // world at rest, Y up, +Z forward, body's left at +X): hip flexion -x, knee flexion +x, spine
 // forward bend +x, left arm raise +z (right -z), left elbow flexion -y (right +y).
 void walk(Pose& p, double t, double a) {
-  const double s = std::sin(2 * kPi * t), c = std::cos(2 * kPi * t);
+  const double s = std::sin(2 * M_PI * t), c = std::cos(2 * M_PI * t);
   add(p, LHip, -0.45 * a * s, 0, 0);
   add(p, RHip, 0.45 * a * s, 0, 0);
   add(p, LKnee, a * (0.15 + 0.45 * std::max(0.0, c)), 0, 0);
@@ -56,7 +55,7 @@ void walk(Pose& p, double t, double a) {
 }
 
 void arm_raise(Pose& p, double t, double a) {
-  const double l = 0.5 * (1 - std::cos(2 * kPi * t)), r = 0.5 * (1 - std::cos(2 * kPi * t + 0.9));
+  const double l = 0.5 * (1 - std::cos(2 * M_PI * t)), r = 0.5 * (1 - std::cos(2 * M_PI * t + 0.9));
   add(p, LShoulder, -0.2 * a * l, 0, 1.5 * a * l);
   add(p, RShoulder, -0.2 * a * r, 0, -1.5 * a * r);
   add(p, LElbow, 0, -0.9 * a * l * l, 0);
@@ -66,7 +65,7 @@ void arm_raise(Pose& p, double t, double a) {
 }
 
 void squat(Pose& p, double t, double a) {
-  const double s = 0.5 * (1 - std::cos(2 * kPi * t));
+  const double s = 0.5 * (1 - std::cos(2 * M_PI * t));
   add(p, LHip, -1.3 * a * s, 0, 0.12 * a * s);
   add(p, RHip, -1.3 * a * s, 0, -0.12 * a * s);
   add(p, LKnee, 1.9 * a * s, 0, 0);
@@ -79,7 +78,7 @@ void squat(Pose& p, double t, double a) {
 }
 
 void reach(Pose& p, double t, double a) {
-  const double s = 0.5 * (1 - std::cos(2 * kPi * t)), w = std::sin(2 * kPi * t);
+  const double s = 0.5 * (1 - std::cos(2 * M_PI * t)), w = std::sin(2 * M_PI * t);
   add(p, Spine1, 0.15 * a * s, 0.25 * a * w, 0);
   add(p, Spine2, 0.1 * a * s, 0.2 * a * w, 0);
   add(p, RShoulder, -1.1 * a * s, 0, -0.6 * a * s);
@@ -90,7 +89,7 @@ void reach(Pose& p, double t, double a) {
 }
 
 void jumping_jack(Pose& p, double t, double a) {
-  const double s = 0.5 * (1 - std::cos(2 * kPi * t));
+  const double s = 0.5 * (1 - std::cos(2 * M_PI * t));
   add(p, LShoulder, 0, 0, 1.6 * a * s);
   add(p, RShoulder, 0, 0, -1.6 * a * s);
   add(p, LHip, 0, 0, 0.35 * a * s);
@@ -128,11 +127,11 @@ struct Wiggle {
     for (int i = 0; i < 2; ++i) {
       amp[i] = amplitude * rng.uniform(0.3, 1.0) / (i + 1);
       freq[i] = rng.uniform(0.3, 1.5) * (i + 1);
-      phase[i] = rng.uniform(0, 2 * kPi);
+      phase[i] = rng.uniform(0, 2 * M_PI);
     }
   }
   double operator()(double u) const {
-    return amp[0] * std::sin(2 * kPi * freq[0] * u + phase[0]) + amp[1] * std::sin(2 * kPi * freq[1] * u + phase[1]);
+    return amp[0] * std::sin(2 * M_PI * freq[0] * u + phase[0]) + amp[1] * std::sin(2 * M_PI * freq[1] * u + phase[1]);
   }
 };
 
@@ -157,7 +156,7 @@ std::vector<PoseFrame> make_pose_sequence(const PoseSequenceOptions& o) {
   const double duration = o.frames / o.fps;
   const double cycles = o.test ? rng.uniform(1.2, 1.8) : rng.uniform(0.7, 1.1);  // per take
   const double phase0 = rng.uniform(0, 1);
-  const double heading = rng.uniform(-kPi, kPi);
+  const double heading = rng.uniform(-M_PI, M_PI);
   const double speed = mix[0] * rng.uniform(0.6, 1.2);  // m/s, only walking moves forward
 
   std::vector<Wiggle> joint_wiggle;  // [55 * 3]

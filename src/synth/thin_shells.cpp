@@ -10,8 +10,6 @@
 namespace spa::synth {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
-
 // Appends quad a-b-c-d (counter-clockwise seen from outside) as two triangles.
 void quad(std::vector<Eigen::Vector3i>& f, int a, int b, int c, int d) {
   f.emplace_back(a, b, c);
@@ -90,7 +88,7 @@ Mesh make_fluted_skirt(const SkirtShape& s) {
   std::vector<Eigen::Vector3f> v(static_cast<size_t>(2 * R * S));
   for (int i = 0; i < R; ++i)
     for (int j = 0; j < S; ++j) {
-      const double t = double(i) / (R - 1), a = 2 * kPi * j / S;
+      const double t = double(i) / (R - 1), a = 2 * M_PI * j / S;
       const double dt = 1e-5, da = 1e-5;
       const Eigen::Vector3d p = outer(t, a);
       // Outward normal: d/dt x d/da points away from the axis for this parametrisation.

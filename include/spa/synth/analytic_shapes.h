@@ -3,6 +3,7 @@
 // (fingers 1.5 cm thick, 5 mm apart). The comparison of meshes is geometry::compare_surfaces.
 // Shapes: N points, V vertices, F faces.
 #pragma once
+#include <Eigen/Geometry>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -28,7 +29,7 @@ struct AnalyticShape {
   std::string name;
   std::vector<SdfPrimitive> parts;
   float distance(const Eigen::Vector3f& p) const;  // signed, negative inside (blends included)
-  Eigen::Vector3f box_min() const, box_max() const;
+  Eigen::AlignedBox3f box() const;                  // of the primitives, blends not included
 };
 
 // "sphere" (r 0.5), "torus" (0.5, 0.2), "two_spheres" (r 0.3, 2 cm apart), "mannequin" (1.75 m).
