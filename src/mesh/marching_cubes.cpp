@@ -4,6 +4,7 @@
 #include "spa/mesh/marching_cubes.h"
 
 #include <ATen/Parallel.h>
+#include <Eigen/Geometry>
 
 #include <array>
 #include <functional>
@@ -33,9 +34,9 @@ int edge_of(int a, int b) {
   return axis * 4 + other;
 }
 
-std::array<double, 3> edge_midpoint(int e) {
+Eigen::Vector3d edge_midpoint(int e) {
   const int axis = e / 4, other = e % 4;
-  std::array<double, 3> p{0, 0, 0};
+  Eigen::Vector3d p;
   int bit = 0;
   for (int d = 0; d < 3; ++d) p[d] = d == axis ? 0.5 : double((other >> bit++) & 1);
   return p;
@@ -118,10 +119,8 @@ McTable build_table() {
   }
   // Orientation: with corner 0 alone inside, the triangle must face away from corner 0.
   const auto* tr = &t.tris[1][0];
-  const auto a = edge_midpoint(tr[0]), b = edge_midpoint(tr[1]), c = edge_midpoint(tr[2]);
-  const double u[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]}, v[3] = {c[0] - a[0], c[1] - a[1], c[2] - a[2]};
-  const double nrm[3] = {u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]};
-  const bool flip = nrm[0] + nrm[1] + nrm[2] < 0;
+  const Eigen::Vector3d a = edge_midpoint(tr[0]), b = edge_midpoint(tr[1]), c = edge_midpoint(tr[2]);
+  const bool flip = (b - a).cross(c - a).sum() < 0;
   if (flip)
     for (auto& row : t.tris)
       for (int i = 0; i < 12; ++i) std::swap(row[3 * i + 1], row[3 * i + 2]);
@@ -213,22 +212,11 @@ void run_chunk(const GridView& g, float iso, int x0, int x1, Chunk* out) {
         const int config = m0[q] | (m1[q] << 1) | (m0[q + nz] << 2) | (m1[q + nz] << 3) |
                            (m0[q + 1] << 4) | (m1[q + 1] << 5) | (m0[q + nz + 1] << 6) | (m1[q + nz + 1] << 7);
         if (config == 0 || config == 255) continue;
-        int ids[12];
-        // axis 0 (x edge) at corner (0, y, z), other = y + 2z
-        ids[0] = px[q];
-        ids[1] = px[q + nz];
-        ids[2] = px[q + 1];
-        ids[3] = px[q + nz + 1];
-        // axis 1 (y edge) at corner (x, 0, z), other = x + 2z
-        ids[4] = ey[0][q];
-        ids[5] = ey[1][q];
-        ids[6] = ey[0][q + 1];
-        ids[7] = ey[1][q + 1];
-        // axis 2 (z edge) at corner (x, y, 0), other = x + 2y
-        ids[8] = ez[0][q];
-        ids[9] = ez[1][q];
-        ids[10] = ez[0][q + nz];
-        ids[11] = ez[1][q + nz];
+        // Edge ids, a row per axis, each row in the order of the other two corner bits: axis 0 (x edge)
+        // at corner (0, y, z), other = y + 2z; axis 1 at (x, 0, z), x + 2z; axis 2 at (x, y, 0), x + 2y.
+        const int ids[12] = {px[q],    px[q + nz], px[q + 1],     px[q + nz + 1],
+                             ey[0][q], ey[1][q],   ey[0][q + 1],  ey[1][q + 1],
+                             ez[0][q], ez[1][q],   ez[0][q + nz], ez[1][q + nz]};
         const int8_t* tr = T.tris[config].data();
         for (int t = 0; t < T.count[config]; ++t)
           for (int v = 0; v < 3; ++v) out->tris.push_back(ids[tr[3 * t + v]]);

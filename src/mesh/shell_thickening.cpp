@@ -12,15 +12,6 @@
 #include "spa/geometry/knn.h"
 
 namespace spa::mesh {
-namespace {
-
-MatX3f unit_rows(const MatX3f& v) {
-  MatX3f u = v;
-  u.rowwise().normalize();
-  return u;
-}
-
-}  // namespace
 
 ShellThickening thicken_thin_shells(const MatX3f& points, const MatX3f& normals, const ShellThickeningOptions& o) {
   SPA_CHECK(o.target > 0 && o.lateral > 0 && o.smoothing >= 0,
@@ -29,7 +20,7 @@ ShellThickening thicken_thin_shells(const MatX3f& points, const MatX3f& normals,
   SPA_CHECK(points.rows() == normals.rows(), "thicken_thin_shells: {} points but {} normals", points.rows(),
             normals.rows());
   const int64_t N = points.rows();
-  MatX3f U = unit_rows(normals);
+  MatX3f U = normals.rowwise().normalized();
   const geometry::KdTree tree(points);
   const float lateral2 = static_cast<float>(o.lateral * o.lateral);
   const float target = static_cast<float>(o.target), half = 0.5f * target;

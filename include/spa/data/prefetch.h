@@ -58,12 +58,6 @@ class PrefetchQueue {
     return std::nullopt;
   }
 
-  // Number of produced items waiting (for tests and diagnostics).
-  size_t ready_count() const {
-    std::lock_guard<std::mutex> lock(mutex_);
-    return items_.size();
-  }
-
   void stop() {
     {
       std::lock_guard<std::mutex> lock(mutex_);
@@ -102,7 +96,7 @@ class PrefetchQueue {
 
   std::function<std::optional<T>()> produce_;
   size_t capacity_;
-  mutable std::mutex mutex_;
+  std::mutex mutex_;
   std::condition_variable ready_, space_;
   std::deque<T> items_;
   std::exception_ptr error_;

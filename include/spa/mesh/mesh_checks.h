@@ -17,7 +17,6 @@ struct TopologyReport {
   int64_t components = 0;           // face-connected components
   double signed_volume = 0;         // > 0 when faces are counter-clockwise seen from outside
   bool closed() const { return boundary_edges == 0 && nonmanifold_edges == 0; }
-  bool edge_manifold() const { return nonmanifold_edges == 0; }
   bool oriented() const { return misoriented_edges == 0; }
   // closed, edge-manifold, consistently oriented, no degenerate faces, positive volume.
   bool watertight_outward() const {
