@@ -28,8 +28,7 @@ void fill_rect(Image& img, int x0, int y0, int x1, int y1, const std::array<uint
 
 void draw_text(Image& img, int x, int y, const std::string& text, const std::array<uint8_t, 3>& color, int scale) {
   if (text.empty()) return;
-  std::vector<char> s(text.begin(), text.end());
-  s.push_back('\0');
+  std::string s = text;  // stb_easy_font takes a mutable char*
   std::vector<char> buffer(std::max<size_t>(4096, text.size() * 400));
   const int quads = stb_easy_font_print(0, 0, s.data(), nullptr, buffer.data(), static_cast<int>(buffer.size()));
   // Each vertex: x, y, z (float) + 4 colour bytes = 16 bytes; 4 vertices per axis-aligned quad.
@@ -46,14 +45,12 @@ void draw_text(Image& img, int x, int y, const std::string& text, const std::arr
 }
 
 int text_width(const std::string& text, int scale) {
-  std::vector<char> s(text.begin(), text.end());
-  s.push_back('\0');
+  std::string s = text;
   return stb_easy_font_width(s.data()) * scale;
 }
 
 int text_height(const std::string& text, int scale) {
-  std::vector<char> s(text.begin(), text.end());
-  s.push_back('\0');
+  std::string s = text;
   return stb_easy_font_height(s.data()) * scale;
 }
 
