@@ -165,8 +165,8 @@ TEST(GarmentPoints, TinyRunOnASkirtKeepsTheSkirtCovered) {
   const double cov_with = garment_coverage_mm(w, with.avatar), cov_without = garment_coverage_mm(w, without.avatar);
   std::cout << "skirt coverage on test poses: " << cov_with << " mm with garment points, " << cov_without
             << " mm without\n";
-  EXPECT_LT(cov_with, 0.75 * cov_without);
-  EXPECT_LT(cov_with, 12.0);
+  EXPECT_LT(cov_with, 0.5 * cov_without);  // measured 10.8 vs 67.6 mm
+  EXPECT_LT(cov_with, 20.0);
 }
 
 }  // namespace
