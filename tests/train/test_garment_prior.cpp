@@ -17,11 +17,11 @@
 #include "spa/train/garment_prior.h"
 #include "spa/train/trainer.h"
 #include "test_util.h"
+#include "tiny_world.h"
 
 namespace spa::train {
 namespace {
 
-using spa::test::TempDir;
 constexpr int kJ = 55;
 
 // Two "legs" 20 cm apart: vertices at x = -0.1 skinned to joint 1, at x = +0.1 to joint 2.
@@ -94,32 +94,9 @@ TEST(GarmentPrior, OnlyFarSurfaceGetsPointsAtTheBodysDensity) {
   EXPECT_EQ(garment_prior(scan, body.vertices, body.faces, w, body_points, o, 7).size(), 0);
 }
 
-// A skirt subject; garment coverage = mean distance from the posed test scans' far-from-body
-// samples to the nearest posed avatar point.
-struct LooseWorld {
-  TempDir dir{"garment_world"};
-  fs::path model_path, subject;
-  body::SmplxModel model;
-  LooseWorld() {
-    synth::SyntheticModelOptions mo;
-    mo.target_vertices = 3000;
-    model_path = dir / "model.npz";
-    io::write_npz(model_path, synth::make_synthetic_model(mo));
-    model = body::SmplxModel::load(model_path);
-    subject = dir / "subject";
-    synth::SubjectOptions so;
-    so.preset = "clothed-loose";
-    so.train_takes = 1;
-    so.test_takes = 1;
-    so.frames = 4;
-    so.test_frames = 2;
-    so.faces = 6000;
-    so.atlas_size = 256;
-    synth::make_subject(model, model_path, subject, so);
-  }
-};
-
-double garment_coverage_mm(const LooseWorld& w, const avatar::Avatar& a) {
+// Garment coverage: mean distance from the posed test scans' far-from-body samples to the
+// nearest posed avatar point.
+double garment_coverage_mm(const TinyWorld& w, const avatar::Avatar& a) {
   const auto sub = data::open_xhumans(w.subject);
   double sum = 0;
   int64_t n = 0;
@@ -144,7 +121,7 @@ double garment_coverage_mm(const LooseWorld& w, const avatar::Avatar& a) {
 }
 
 TEST(GarmentPoints, TinyRunOnASkirtKeepsTheSkirtCovered) {
-  static LooseWorld w;
+  static TinyWorld w("garment_world", "clothed-loose");
   auto run = [&](double density, const char* name) {
     TrainRequest r;
     r.subject = w.subject;

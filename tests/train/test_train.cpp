@@ -18,37 +18,16 @@
 #include "spa/train/point_metrics.h"
 #include "spa/train/trainer.h"
 #include "test_util.h"
+#include "tiny_world.h"
 
 namespace spa::train {
 namespace {
 
 using spa::test::TempDir;
 
-// One tiny model + subject for the whole suite (building them takes a few seconds).
-struct World {
-  TempDir dir{"train_world"};
-  fs::path model_path, subject;
-  body::SmplxModel model;
-  World() {
-    synth::SyntheticModelOptions mo;
-    mo.target_vertices = 3000;
-    model_path = dir / "model.npz";
-    io::write_npz(model_path, synth::make_synthetic_model(mo));
-    model = body::SmplxModel::load(model_path);
-    subject = dir / "subject";
-    synth::SubjectOptions so;
-    so.preset = "clothed";
-    so.train_takes = 1;
-    so.test_takes = 1;
-    so.frames = 4;
-    so.test_frames = 2;
-    so.faces = 6000;
-    so.atlas_size = 256;
-    synth::make_subject(model, model_path, subject, so);
-  }
-};
-World& world() {
-  static World w;
+// One tiny model + subject for the whole suite.
+TinyWorld& world() {
+  static TinyWorld w("train_world", "clothed");
   return w;
 }
 
