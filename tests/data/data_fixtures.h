@@ -19,23 +19,27 @@ inline const body::SmplxModel& tiny_model() {
   return model;
 }
 
-// A subject with 1 train take x 2 frames and 1 test take x 1 frame.
+// The options of tiny_subject: 1 train take x 2 frames and 1 test take x 1 frame.
+inline synth::SubjectOptions tiny_subject_options(const std::string& preset) {
+  synth::SubjectOptions o;
+  o.preset = preset;
+  o.seed = 3;
+  o.train_takes = 1;
+  o.test_takes = 1;
+  o.frames = 2;
+  o.test_frames = 1;
+  o.faces = 12000;
+  o.atlas_size = 256;
+  o.formats = "pkl,ply,obj";
+  return o;
+}
+
 inline const fs::path& tiny_subject(const std::string& preset) {
   static std::map<std::string, std::unique_ptr<spa::test::TempDir>> dirs;
   auto& d = dirs[preset];
   if (!d) {
     d = std::make_unique<spa::test::TempDir>("spa_subject_" + preset);
-    synth::SubjectOptions o;
-    o.preset = preset;
-    o.seed = 3;
-    o.train_takes = 1;
-    o.test_takes = 1;
-    o.frames = 2;
-    o.test_frames = 1;
-    o.faces = 12000;
-    o.atlas_size = 256;
-    o.formats = "pkl,ply,obj";
-    synth::make_subject(tiny_model(), "synthetic(3000)", d->path() / "subject", o);
+    synth::make_subject(tiny_model(), "synthetic(3000)", d->path() / "subject", tiny_subject_options(preset));
   }
   static std::map<std::string, fs::path> roots;
   return roots[preset] = d->path() / "subject";

@@ -27,15 +27,7 @@ using namespace spa::synth;  // the generator under test
 const fs::path& capture_subject() {
   static spa::test::TempDir dir("spa_subject_capture");
   static const fs::path root = [] {
-    SubjectOptions o;
-    o.preset = "clothed-loose";
-    o.seed = 3;
-    o.train_takes = 1;
-    o.test_takes = 1;
-    o.frames = 2;
-    o.test_frames = 1;
-    o.faces = 12000;
-    o.atlas_size = 256;
+    SubjectOptions o = test::tiny_subject_options("clothed-loose");
     o.formats = "pkl,ply";
     o.capture = true;
     o.debris = 10;
