@@ -13,6 +13,7 @@ option(SPA_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(SPA_BUILD_FUZZERS "Build libFuzzer targets (needs clang)" OFF)
 option(SPA_USE_PCH "Precompile the LibTorch headers" ON)
 option(SPA_WITH_OPEN3D "Build the Open3D plugin (reference mesher 'open3d', Open3D benchmark rows)" ON)
+option(SPA_PYTHON "Build the Python module spa (python/; off when pybind11-dev or python3-dev is missing)" ON)
 
 # Every dependency is a Debian package (scripts/setup.sh installs them); nothing is downloaded.
 find_package(Torch REQUIRED)
@@ -35,12 +36,16 @@ find_package(Threads REQUIRED)
 find_package(OpenMP REQUIRED)
 find_path(STB_INCLUDE_DIR stb_image.h PATH_SUFFIXES stb REQUIRED)
 
-# Python with numpy, used by tests only as a real producer/consumer of .npy/.npz/.pkl files.
-find_program(SPA_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
+# Debian's Python: the tests' real producer/consumer of .npy/.npz/.pkl files (with numpy), and the
+# interpreter the Python module is built for.
+find_program(SPA_PYTHON_EXECUTABLE NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
 
 add_subdirectory(src)
 add_subdirectory(bench)
 add_subdirectory(apps)
+if(SPA_PYTHON)
+  add_subdirectory(python)
+endif()
 
 if(SPA_BUILD_TESTS)
   enable_testing()

@@ -15,9 +15,11 @@ packages=(
   liblemon-dev                              # exact assignment (EMD reference)
   libtinygltf-dev                           # glTF export and its round-trip check
   libgtest-dev libgmock-dev libbenchmark-dev
+  pybind11-dev python3-dev                  # the Python module spa (python/, SPA_PYTHON)
 )
 if [[ "${1:-}" == "--tests" ]]; then
   packages+=(python3-numpy python3-scipy)   # real producers of .npy/.npz/.pkl for the tests
+  packages+=(python3-pytest)                # the Python module's tests (tests/python)
 fi
 
 missing=()

@@ -3,7 +3,7 @@ include(GoogleTest)
 add_library(spa_test_main STATIC test_main.cpp test_util.cpp)
 target_link_libraries(spa_test_main PUBLIC spa_core GTest::gtest GTest::gmock)
 target_include_directories(spa_test_main PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_compile_definitions(spa_test_main PUBLIC SPA_PYTHON="${SPA_PYTHON}"
+target_compile_definitions(spa_test_main PUBLIC SPA_PYTHON="${SPA_PYTHON_EXECUTABLE}"
                                                 SPA_TEST_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
 if(SPA_USE_PCH)
   target_precompile_headers(spa_test_main REUSE_FROM spa_core)
@@ -26,7 +26,12 @@ foreach(area core io body data geometry losses nn mesh avatar train eval render 
 endforeach()
 
 # The layer order of docs/ARCHITECTURE.md: no area includes one above it (issue #20).
-if(SPA_PYTHON)
+if(SPA_PYTHON_EXECUTABLE)
   add_test(NAME Layers.IncludesFollowTheLayerOrder
-           COMMAND ${SPA_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/layers_check.py ${PROJECT_SOURCE_DIR})
+           COMMAND ${SPA_PYTHON_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/layers_check.py ${PROJECT_SOURCE_DIR})
+endif()
+
+# pytest of the Python module (tests/python), when it is built.
+if(TARGET spa_python)
+  add_subdirectory(python)
 endif()

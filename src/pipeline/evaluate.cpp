@@ -127,20 +127,27 @@ std::string mean_table_markdown(const std::vector<EvalRow>& rows, double train_s
   return md;
 }
 
-void write_eval_report(const EvalReport& report, const fs::path& out) {
-  ensure_writable_dir(out);
-  std::string csv = "frame,method,region,cd_mm,cd_max_mm,nc,iou,bbox_iou,seconds\n";
+Json eval_report_json(const EvalReport& report) {
   Json rows = Json::array();
   for (const auto& r : report.rows) {
     const auto& m = r.metrics;
-    csv += fmt::format("{},{},{},{:.4f},{:.4f},{:.5f},{:.5f},{:.5f},{:.4f}\n", r.frame, r.method, r.region, m.cd_mm,
-                       m.cd_max_mm, m.nc, m.iou, m.bbox_iou, r.seconds);
     rows.push_back({{"frame", r.frame}, {"method", r.method}, {"region", r.region}, {"cd_mm", m.cd_mm},
                     {"cd_max_mm", m.cd_max_mm}, {"nc", m.nc}, {"iou", m.iou}, {"bbox_iou", m.bbox_iou},
                     {"seconds", r.seconds}, {"iou_cells", m.iou_cells}});
   }
+  return Json{{"rows", rows}, {"train_seconds", report.train_seconds}};
+}
+
+void write_eval_report(const EvalReport& report, const fs::path& out) {
+  ensure_writable_dir(out);
+  std::string csv = "frame,method,region,cd_mm,cd_max_mm,nc,iou,bbox_iou,seconds\n";
+  for (const auto& r : report.rows) {
+    const auto& m = r.metrics;
+    csv += fmt::format("{},{},{},{:.4f},{:.4f},{:.5f},{:.5f},{:.5f},{:.4f}\n", r.frame, r.method, r.region, m.cd_mm,
+                       m.cd_max_mm, m.nc, m.iou, m.bbox_iou, r.seconds);
+  }
   write_text_atomic(out / "per_frame.csv", csv);
-  write_json_file(out / "metrics.json", Json{{"rows", rows}, {"train_seconds", report.train_seconds}});
+  write_json_file(out / "metrics.json", eval_report_json(report));
   write_text_atomic(out / "metrics.md", report.markdown);
 }
 

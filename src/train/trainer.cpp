@@ -726,6 +726,7 @@ TrainResult Trainer::run() {
   int64_t global = 0;
   for (int s = 0; s < start_stage; ++s) global += totals[s];
   global += start_step;
+  bool stop_requested = false;  // by on_step: honoured before the next step, like stop_after
   const auto t0 = std::chrono::steady_clock::now();
   auto elapsed = [&] {
     return seconds_before_ + std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -747,11 +748,12 @@ TrainResult Trainer::run() {
       seconds_before_ = before;
     };
     for (; step < total; ++step) {
-      if (o_.stop_after >= 0 && global >= o_.stop_after) {
+      if ((o_.stop_after >= 0 && global >= o_.stop_after) || stop_requested) {
         save(stage, step, opt.get());
         result.steps_done = global;
         result.seconds = elapsed();
-        log::info("stopped after {} steps (stop_after); continue with --resume", global);
+        log::info("stopped after {} steps ({}); continue with --resume", global,
+                  stop_requested ? "on request" : "stop_after");
         return result;
       }
       LossRow row;
@@ -765,6 +767,8 @@ TrainResult Trainer::run() {
       log_.add(stage_name(stage), step, elapsed(), row);
       ++global;
       prog.tick(1, format_row(row));
+      if (req_.on_step && !req_.on_step({stage_name(stage), step + 1, total, global, result.steps_total, &row}))
+        stop_requested = true;
       if (o_.checkpoint_every > 0 && (step + 1) % o_.checkpoint_every == 0 && step + 1 < total)
         save(stage, step + 1, opt.get());
     }

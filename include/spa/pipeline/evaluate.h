@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "spa/core/json.h"
 #include "spa/data/xhumans.h"
 #include "spa/eval/surface_metrics.h"
 #include "spa/pipeline/animate.h"
@@ -37,6 +38,10 @@ struct EvalReport {
 
 EvalReport evaluate_avatar(const CompositeAvatar& avatar, const body::SmplxModel& model, const data::XHumansSubject& subject,
                            const EvalOptions& options);
+
+// metrics.json's content: {"rows": [{frame, method, region, cd_mm, ..., seconds, iou_cells}],
+// "train_seconds"} (the Python bindings return it as a dict).
+Json eval_report_json(const EvalReport& report);
 
 // Writes per_frame.csv, metrics.md and metrics.json into out (atomically each).
 void write_eval_report(const EvalReport& report, const fs::path& out);

@@ -11,24 +11,37 @@
 #pragma once
 #include <torch/torch.h>
 
+#include <functional>
 #include <string>
 
 #include "spa/avatar/avatar.h"
 #include "spa/body/smplx_model.h"
 #include "spa/core/fs.h"
+#include "spa/train/loss_log.h"
 #include "spa/train/train_options.h"
 
 namespace spa::train {
+
+// One finished step, for callers that report progress or stop a run (the Python bindings).
+struct StepInfo {
+  std::string stage;
+  int64_t step = 0, stage_steps = 0;  // steps done in this stage, of stage_steps
+  int64_t done = 0, total = 0;        // steps done over all stages, of total
+  const LossRow* terms = nullptr;     // this step's loss terms
+};
 
 struct TrainRequest {
   fs::path subject;      // X-Humans-layout subject folder
   fs::path out;          // output folder (the avatar is written here)
   fs::path model_path;   // recorded in the config (the model itself is passed in)
   bool resume = false;   // continue from out/checkpoint.pt
+  // Called after every step; returning false stops the run as stop_after does (a checkpoint is
+  // written, TrainResult::completed is false, --resume continues it).
+  std::function<bool(const StepInfo&)> on_step;
 };
 
 struct TrainResult {
-  bool completed = false;       // false when stopped by TrainOptions::stop_after
+  bool completed = false;       // false when stopped by TrainOptions::stop_after or on_step
   int64_t steps_done = 0;       // over all stages
   int64_t steps_total = 0;
   double seconds = 0;           // training time over all runs (resumes included)

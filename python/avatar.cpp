@@ -1,0 +1,209 @@
+// spa.Avatar: a trained (or composed) avatar folder with the body model it poses with: posed
+// points (pose), meshes as `spa animate` writes them (mesh), and virtual try-on (compose).
+// Parameters are dicts of the X-Humans keys (spa.load_params' result, or BodyModel.forward's
+// keywords): hands 45-d axis-angle relative to the hand mean.
+#include "avatar.h"
+
+#include <fmt/format.h>
+#include <fmt/ranges.h>
+
+#include <cstring>
+
+#include "bindings.h"
+#include "body_model.h"
+#include "convert.h"
+#include "spa/body/params_io.h"
+#include "spa/body/parts.h"
+#include "spa/core/error.h"
+#include "spa/core/torch_eigen.h"
+#include "spa/mesh/mesher.h"
+#include "spa/pipeline/animate.h"
+
+namespace spa::python {
+
+Avatar::~Avatar() {
+  std::error_code ec;
+  if (!temporary.empty()) fs::remove_all(temporary, ec);
+}
+
+namespace {
+
+std::unique_ptr<Avatar> load_avatar(const py::object& dir_obj, const py::object& model_obj) {
+  const fs::path dir = to_path(dir_obj, "spa.Avatar.load dir", true);
+  auto a = std::make_unique<Avatar>();
+  const BodyModel* given = model_obj.is_none() || !py::isinstance<BodyModel>(model_obj) ? nullptr
+                                                                                         : &model_obj.cast<const BodyModel&>();
+  fs::path model_path;
+  if (!given && !model_obj.is_none()) model_path = to_path(model_obj, "spa.Avatar.load model", true);
+  py::gil_scoped_release release;
+  a->avatar = pipeline::load_avatar_any(dir);
+  if (given) {
+    // The model object's arrays, checked as load_body_model checks a file.
+    const auto fingerprint = avatar::BodyFingerprint::of(given->model);
+    for (const auto& c : a->avatar.components) c.geometry->body.check_matches(fingerprint, dir.string());
+    a->model = std::make_shared<body::SmplxModel>(given->model);
+    a->model_path = given->path;
+  } else {
+    a->model = std::make_shared<body::SmplxModel>(a->avatar.load_body_model(model_path));
+    a->model_path = model_path.empty() ? a->avatar.model_path() : model_path;
+  }
+  return a;
+}
+
+// params: None (the avatar's template pose), a params file, or a dict of arrays.
+body::SmplxParams avatar_params(const Avatar& a, const py::object& params, const std::string& what) {
+  if (params.is_none()) return pipeline::template_params(a.avatar, *a.model);
+  if (!py::isinstance<py::dict>(params)) {
+    const fs::path path = to_path(params, what + " params", true);
+    py::gil_scoped_release release;
+    return body::load_params(path, *a.model);
+  }
+  const ParamWidths widths{a.model->num_betas(), a.model->num_expression(), 45};
+  return params_from_py(py::reinterpret_borrow<py::dict>(params), a.model.get(), widths, 1, what + ":");
+}
+
+py::tuple pose(const Avatar& a, const py::object& params) {
+  const auto p = avatar_params(a, params, "spa.Avatar.pose");
+  const int64_t B = p.batch();
+  std::vector<pipeline::PosedComposite> posed(B);
+  {
+    py::gil_scoped_release release;
+    for (int64_t b = 0; b < B; ++b) posed[b] = pipeline::pose_composite(a.avatar, *a.model, p.index(b));
+  }
+  const int64_t N = posed[0].points.rows();
+  py::array_t<float> points({B, N, int64_t{3}}), normals({B, N, int64_t{3}});
+  for (int64_t b = 0; b < B; ++b) {
+    std::memcpy(points.mutable_data() + b * N * 3, posed[b].points.data(), N * 3 * sizeof(float));
+    std::memcpy(normals.mutable_data() + b * N * 3, posed[b].normals.data(), N * 3 * sizeof(float));
+  }
+  py::array_t<int64_t> labels(N);
+  for (int64_t i = 0; i < N; ++i) labels.mutable_data()[i] = posed[0].labels[i];
+  return py::make_tuple(points, normals, labels, from_matrix(posed[0].colors));
+}
+
+mesh::MesherOptions mesher_options(const std::string& name, int resolution, int depth, const std::string& what) {
+  const auto names = mesh::mesher_names();
+  if (std::find(names.begin(), names.end(), name) == names.end())
+    throw py::value_error(fmt::format("{}: unknown mesher '{}' (valid: {})", what, name, fmt::join(names, ", ")));
+  if (resolution < 0 || depth < 1)
+    throw py::value_error(fmt::format("{}: resolution = {}, depth = {} (resolution >= 0, depth >= 1)", what, resolution,
+                                      depth));
+  mesh::MesherOptions o;
+  o.name = name;
+  o.resolution = resolution;
+  o.depth = depth;
+  return o;
+}
+
+py::tuple mesh_of(const Avatar& a, const py::object& params, const std::string& mesher, int resolution, int depth,
+                  int color_neighbours) {
+  const auto p = avatar_params(a, params, "spa.Avatar.mesh");
+  if (p.batch() != 1)
+    throw py::value_error(fmt::format("spa.Avatar.mesh: params have {} rows, expected 1 (one mesh per call)", p.batch()));
+  if (color_neighbours < 1)
+    throw py::value_error(fmt::format("spa.Avatar.mesh: color_neighbours = {} (must be >= 1)", color_neighbours));
+  pipeline::AnimateOptions o;
+  o.mesher = mesher_options(mesher, resolution, depth, "spa.Avatar.mesh");
+  o.color_neighbours = color_neighbours;
+  Mesh m;
+  {
+    py::gil_scoped_release release;
+    m = pipeline::animate_frame(a.avatar, *a.model, p, o);
+  }
+  return py::make_tuple(from_matrix(m.vertices), from_matrix(m.faces), from_matrix(m.colors));
+}
+
+std::vector<int> part_ids(const py::object& parts, const std::string& what) {
+  std::string csv;
+  if (py::isinstance<py::str>(parts)) {
+    csv = parts.cast<std::string>();
+  } else {
+    std::vector<std::string> names;
+    for (auto item : parts) {
+      if (py::isinstance<py::int_>(item)) {
+        const int id = item.cast<int>();
+        if (id < 0 || id >= body::kNumParts)
+          throw py::value_error(fmt::format("{}: part id {} (valid: 0..{})", what, id, body::kNumParts - 1));
+        names.push_back(body::part_name(id));
+      } else {
+        names.push_back(py::str(item).cast<std::string>());
+      }
+    }
+    csv = fmt::format("{}", fmt::join(names, ","));
+  }
+  try {
+    const auto ids = body::parse_part_names(csv);
+    if (ids.empty()) throw py::value_error(fmt::format("{}: no parts given", what));
+    return ids;
+  } catch (const Error& e) {
+    throw py::value_error(fmt::format("{}: {}", what, e.what()));
+  }
+}
+
+std::unique_ptr<Avatar> compose(const Avatar& base, const py::object& donor_obj, const py::object& parts,
+                                const std::string& mode, const py::object& out_obj) {
+  pipeline::ComposeMode cm;
+  try {
+    cm = pipeline::parse_compose_mode(mode);
+  } catch (const Error& e) {
+    throw py::value_error(fmt::format("spa.Avatar.compose: {}", e.what()));
+  }
+  const fs::path donor = py::isinstance<Avatar>(donor_obj) ? donor_obj.cast<const Avatar&>().avatar.root
+                                                           : to_path(donor_obj, "spa.Avatar.compose donor", true);
+  const auto ids = part_ids(parts, "spa.Avatar.compose parts");
+  auto out = std::make_unique<Avatar>();
+  fs::path dir;
+  if (out_obj.is_none()) {
+    dir = py::module_::import("tempfile").attr("mkdtemp")(py::arg("prefix") = "spa_composed_").cast<std::string>();
+    out->temporary = dir;
+  } else {
+    dir = to_path(out_obj, "spa.Avatar.compose out", false);
+  }
+  py::gil_scoped_release release;
+  pipeline::compose_avatars(base.avatar.root, donor, ids, cm, dir);
+  out->avatar = pipeline::load_avatar_any(dir);
+  const auto fingerprint = avatar::BodyFingerprint::of(*base.model);
+  for (const auto& c : out->avatar.components) c.geometry->body.check_matches(fingerprint, dir.string());
+  out->model = base.model;
+  out->model_path = base.model_path;
+  return out;
+}
+
+}  // namespace
+
+void bind_avatar(py::module_& m) {
+  py::class_<Avatar>(m, "Avatar", R"(A trained avatar folder (spa train / spa.train) or a composed one.
+
+Avatar.load(dir, model=None): model is a BodyModel or a model file; None uses the one the avatar
+was trained with. Parameters (params=) are a dict of the X-Humans keys ((B, N) arrays, hands 45-d
+relative to the hand mean: spa.load_params' result), a params file, or None for the avatar's
+template pose.)")
+      .def_static("load", &load_avatar, py::arg("dir"), py::arg("model") = py::none())
+      .def("pose", &pose, py::arg("params") = py::none(),
+           "Poses the points: (points (B, N, 3) float32, normals (B, N, 3) float32 unit, labels (N,) int64 part "
+           "ids, colours (N, 3) float32 in 0..1).")
+      .def("mesh", &mesh_of, py::arg("params") = py::none(), py::arg("mesher") = "spectral",
+           py::arg("resolution") = 0, py::arg("depth") = 9, py::arg("color_neighbours") = 4,
+           "One posed mesh as `spa animate` writes it: (V (n, 3) float32, F (m, 3) int64, colours (n, 3) uint8). "
+           "params must have one row.")
+      .def("compose", &compose, py::arg("donor"), py::arg("parts"), py::arg("mode") = "texture",
+           py::arg("out") = py::none(),
+           "Virtual try-on: this avatar with `parts` (names such as 'head,left_hand', a list of names or part ids) "
+           "taken from donor (an Avatar or folder); mode 'texture' (appearance only) or 'points'. Written to out "
+           "(a folder), or to a temporary folder removed with the returned Avatar.")
+      .def_property_readonly("root", [](const Avatar& a) { return a.avatar.root.string(); })
+      .def_property_readonly("composed", [](const Avatar& a) { return a.avatar.composed(); })
+      .def_property_readonly("num_points", [](const Avatar& a) { return a.avatar.num_points(); })
+      .def_property_readonly("model_path", [](const Avatar& a) { return a.model_path.string(); })
+      .def_property_readonly("config", [](const Avatar& a) {
+        return json_to_py(a.avatar.components.front().geometry->config);
+      }, "The resolved training config (a dict).")
+      .def("template_params", [](const Avatar& a) { return params_to_py(pipeline::template_params(a.avatar, *a.model)); },
+           "The avatar's template pose as a params dict (B = 1).")
+      .def("__repr__", [](const Avatar& a) {
+        return fmt::format("spa.Avatar('{}', N={}{})", a.avatar.root.string(), a.avatar.num_points(),
+                           a.avatar.composed() ? ", composed" : "");
+      });
+}
+
+}  // namespace spa::python

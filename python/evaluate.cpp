@@ -1,0 +1,67 @@
+// spa.evaluate: the evaluation protocol of `spa eval` (pipeline/evaluate.h) on an Avatar, returning
+// what eval writes to metrics.json (rows of CD / CD-MAX / NC / IoU per frame, method and region)
+// plus the mean table as markdown.
+#include <fmt/format.h>
+
+#include <algorithm>
+
+#include "avatar.h"
+#include "bindings.h"
+#include "convert.h"
+#include "spa/core/error.h"
+#include "spa/data/xhumans.h"
+#include "spa/mesh/mesher.h"
+#include "spa/pipeline/evaluate.h"
+
+namespace spa::python {
+
+namespace {
+
+py::dict evaluate(const Avatar& a, const py::object& subject_obj, const std::string& split, const std::string& frames,
+                  const std::string& mesher, int samples, int iou_grid, uint64_t seed, bool baselines) {
+  const fs::path subject_dir = to_path(subject_obj, "spa.evaluate subject", true);
+  if (split != "train" && split != "test")
+    throw py::value_error(fmt::format("spa.evaluate: split '{}' (valid: train, test)", split));
+  if (samples < 1 || iou_grid < 2)
+    throw py::value_error(fmt::format("spa.evaluate: samples = {}, iou_grid = {} (samples >= 1, iou_grid >= 2)", samples,
+                                      iou_grid));
+  const auto names = mesh::mesher_names();
+  if (std::find(names.begin(), names.end(), mesher) == names.end())
+    throw py::value_error(fmt::format("spa.evaluate: unknown mesher '{}'", mesher));
+  pipeline::EvalOptions o;
+  o.split = split;
+  try {
+    o.range = pipeline::FrameRange::parse(frames);
+  } catch (const Error& e) {
+    throw py::value_error(fmt::format("spa.evaluate frames: {}", e.what()));
+  }
+  o.mesher.name = mesher;
+  o.metrics.samples = samples;
+  o.metrics.iou_grid = iou_grid;
+  o.metrics.seed = seed;
+  o.baselines = baselines;
+  pipeline::EvalReport report;
+  {
+    py::gil_scoped_release release;
+    const auto subject = data::open_xhumans(subject_dir);
+    report = pipeline::evaluate_avatar(a.avatar, *a.model, subject, o);
+  }
+  py::dict d = json_to_py(pipeline::eval_report_json(report));
+  d["markdown"] = report.markdown;
+  return d;
+}
+
+}  // namespace
+
+void bind_evaluate(py::module_& m) {
+  m.def("evaluate", &evaluate, py::arg("avatar"), py::arg("subject"), py::arg("split") = "test",
+        py::arg("frames") = "", py::arg("mesher") = "spectral", py::arg("samples") = 10000, py::arg("iou_grid") = 128,
+        py::arg("seed") = 0, py::arg("baselines") = true,
+        R"(Evaluates an Avatar against a subject's scans, as `spa eval` (same options, same numbers).
+
+Returns metrics.json's content: {'rows': [{'frame', 'method' (avatar | smplx | scan-points),
+'region' (all | hands | face), 'cd_mm', 'cd_max_mm', 'nc', 'iou', 'bbox_iou', 'seconds',
+'iou_cells'}], 'train_seconds'}, plus 'markdown' (the mean table). frames: a range 'A:B'.)");
+}
+
+}  // namespace spa::python

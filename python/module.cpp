@@ -1,0 +1,36 @@
+// The Python module `spa` (issue #19): `import spa` with PYTHONPATH=build/python, or after
+// `cmake --install build --component python`. README "Python" lists the API.
+#include "bindings.h"
+#include "spa/core/log.h"
+#include "spa/core/runtime.h"
+
+PYBIND11_MODULE(spa, m) {
+  using namespace spa::python;
+  m.doc() = "spa: semantic-preserved point-based human avatars (numpy in, numpy out).";
+  m.attr("__version__") = SPA_VERSION;
+  spa::configure_runtime();  // as the CLI's main: threads, allocator, OpenMP wait policy
+  bind_errors(m);
+  bind_body_model(m);
+  bind_params(m);
+  bind_io(m);
+  bind_avatar(m);
+  bind_evaluate(m);
+  bind_render(m);
+  bind_train(m);
+  m.def(
+      "set_log_level",
+      [](const std::string& level) {
+        if (level == "quiet") spa::log::set_level(spa::log::Level::Quiet);
+        else if (level == "normal") spa::log::set_level(spa::log::Level::Normal);
+        else if (level == "verbose") spa::log::set_level(spa::log::Level::Verbose);
+        else throw py::value_error("spa.set_log_level: '" + level + "' (valid: quiet, normal, verbose)");
+      },
+      py::arg("level"), "spa's log lines on stderr: quiet | normal | verbose (the CLI's --quiet / --verbose).");
+  m.def(
+      "set_threads", [](int n) {
+        if (n < 0) throw py::value_error("spa.set_threads: " + std::to_string(n) + " (0 = all hardware threads)");
+        spa::configure_runtime({n});
+      },
+      py::arg("n"), "LibTorch and OpenMP threads spa uses (0 = all hardware threads).");
+  m.def("get_threads", &spa::runtime_threads);
+}

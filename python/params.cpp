@@ -1,0 +1,81 @@
+// spa.load_params / spa.save_params: SMPL-X parameter files with the X-Humans keys (.pkl, .json,
+// .npz), through spa's own readers and writers (body/params_io.h), as dicts of (B, N) float32
+// arrays that BodyModel.forward(**params) and Avatar.pose(params) take as they are.
+#include <fmt/format.h>
+
+#include "bindings.h"
+#include "body_model.h"
+#include "convert.h"
+#include "spa/body/params_io.h"
+
+namespace spa::python {
+
+namespace {
+
+py::dict load_params(const py::object& path_obj, const py::object& model_obj) {
+  const fs::path path = to_path(path_obj, "spa.load_params path", true);
+  if (!model_obj.is_none()) {
+    const auto& model = model_obj.cast<const BodyModel&>();
+    body::SmplxParams p;
+    {
+      py::gil_scoped_release release;
+      p = body::load_params(path, model.model);
+    }
+    return params_to_py(p);
+  }
+  body::ParamArrays arrays;
+  {
+    py::gil_scoped_release release;
+    arrays = body::read_param_arrays(path);
+  }
+  py::dict d;
+  for (const auto& [key, a] : arrays) {
+    const int64_t rows = a.shape.size() == 2 ? a.shape[0] : 1;
+    const int64_t width = rows > 0 ? static_cast<int64_t>(a.values.size()) / rows : 0;
+    py::array_t<float> out({static_cast<py::ssize_t>(rows), static_cast<py::ssize_t>(width)});
+    for (size_t i = 0; i < a.values.size(); ++i) out.mutable_data()[i] = static_cast<float>(a.values[i]);
+    d[py::str(key)] = out;
+  }
+  return d;
+}
+
+void save_params(const py::object& path_obj, const py::dict& params) {
+  const fs::path path = to_path(path_obj, "spa.save_params path", false);
+  const std::string ext = path.extension().string();
+  if (ext != ".pkl" && ext != ".npz" && ext != ".json")
+    throw py::value_error(fmt::format("spa.save_params: '{}' has extension '{}', expected .pkl, .npz or .json",
+                                      path.string(), ext));
+  // Any betas / expression width a file may hold; the X-Humans widths for the rest.
+  ParamWidths widths;
+  py::dict kw;
+  for (auto kv : params) kw[kv.first] = kv.second;
+  const auto width_of = [&](const char* key, int64_t fallback) {
+    if (!kw.contains(key) || kw[key].is_none()) return fallback;
+    const auto a = float_array(kw[key], std::string("spa.save_params ") + key);
+    return a.ndim() >= 1 ? static_cast<int64_t>(a.shape(a.ndim() - 1)) : int64_t{0};
+  };
+  widths.betas = width_of("betas", 10);
+  widths.expression = width_of("expression", 10);
+  const body::SmplxParams p = params_from_py(kw, nullptr, widths, 1, "spa.save_params:");
+  py::gil_scoped_release release;
+  if (ext == ".pkl") body::save_params_pkl(path, p);
+  else if (ext == ".npz") body::save_params_npz(path, p);
+  else body::save_params_json(path, p);
+}
+
+}  // namespace
+
+void bind_params(py::module_& m) {
+  m.def("load_params", &load_params, py::arg("path"), py::arg("model") = py::none(),
+        R"(Reads SMPL-X parameters (.pkl / .json / .npz with the X-Humans keys) with spa's reader.
+
+Returns {key: (B, N) float32}. Without model: the keys the file holds; with a BodyModel: every key,
+missing ones zero, betas / expression widened to the model's defaults (what `spa pose` poses).
+Bad sizes and NaN / inf in the file raise spa.Error naming the file and key.)");
+  m.def("save_params", &save_params, py::arg("path"), py::arg("params"),
+        R"(Writes {key: (B, N) or (N,) array} as .pkl (the X-Humans layout), .npz or .json by extension.
+
+Missing keys are written as zeros; the widths are checked (hands 45, body_pose 63, the rest 3).)");
+}
+
+}  // namespace spa::python

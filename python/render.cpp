@@ -1,0 +1,60 @@
+// spa.render: spa's offscreen ray-cast renderer (render/renderer.h) as an (H, W, 3) uint8 image.
+#include <fmt/format.h>
+#include <fmt/ranges.h>
+
+#include <cstring>
+
+#include "bindings.h"
+#include "convert.h"
+#include "spa/render/renderer.h"
+
+namespace spa::python {
+
+namespace {
+
+py::array render(const py::object& mesh_obj, int width, int height, const std::string& color, float yaw, float pitch,
+                 float fov, int supersample, const std::array<int, 3>& background) {
+  const Mesh mesh = mesh_from_py(mesh_obj, "spa.render mesh");
+  if (width < 1 || height < 1 || width > 16384 || height > 16384)
+    throw py::value_error(fmt::format("spa.render: size {}x{} (each side 1..16384)", width, height));
+  const auto& modes = render::color_modes();
+  if (std::find(modes.begin(), modes.end(), color) == modes.end())
+    throw py::value_error(fmt::format("spa.render: color '{}' (valid: {})", color, fmt::join(modes, ", ")));
+  if (!(fov >= 0 && fov < 180) || supersample < 1 || supersample > 8)
+    throw py::value_error(fmt::format("spa.render: fov = {} (0..180, 0 = orthographic), supersample = {} (1..8)", fov,
+                                      supersample));
+  render::RenderOptions o;
+  o.width = width;
+  o.height = height;
+  o.color = color;
+  o.yaw_deg = yaw;
+  o.pitch_deg = pitch;
+  o.fov_deg = fov;
+  o.supersample = supersample;
+  for (int c = 0; c < 3; ++c) {
+    if (background[c] < 0 || background[c] > 255)
+      throw py::value_error(fmt::format("spa.render: background {} (each 0..255)", fmt::join(background, ", ")));
+    o.background[c] = static_cast<uint8_t>(background[c]);
+  }
+  Image img;
+  {
+    py::gil_scoped_release release;
+    img = mesh.num_faces() > 0 ? render::render_mesh(mesh, o) : render::render_points(mesh, o);
+  }
+  py::array_t<uint8_t> out({img.height, img.width, img.channels});
+  std::memcpy(out.mutable_data(), img.pixels.data(), img.pixels.size());
+  return out;
+}
+
+}  // namespace
+
+void bind_render(py::module_& m) {
+  m.def("render", &render, py::arg("mesh"), py::arg("width") = 512, py::arg("height") = 512,
+        py::arg("color") = "vertex", py::arg("yaw") = 0.0f, py::arg("pitch") = 0.0f, py::arg("fov") = 30.0f,
+        py::arg("supersample") = 2, py::arg("background") = std::array<int, 3>{255, 255, 255},
+        R"(Renders a mesh (a dict as spa.io.read_ply returns, a tuple (V, F[, colours]) as Avatar.mesh
+returns) or points ((N, 3), or a mesh without faces) to an (height, width, 3) uint8 RGB image.
+color: vertex | texture | labels | normals | grey; yaw / pitch in degrees; fov vertical degrees.)");
+}
+
+}  // namespace spa::python

@@ -1,0 +1,135 @@
+// spa.train: `spa train` from Python. The GIL is released while the trainer runs; after every
+// step it is taken back briefly to call `progress` and to run Python's signal handlers, so that
+// Ctrl-C (KeyboardInterrupt), or any exception raised by `progress`, stops the run at a checkpoint
+// (train/trainer.h TrainRequest::on_step) and is then re-raised; resume=True continues it.
+#include <fmt/format.h>
+#include <fmt/ranges.h>
+
+#include <algorithm>
+#include <memory>
+
+#include "bindings.h"
+#include "body_model.h"
+#include "convert.h"
+#include "spa/core/error.h"
+#include "spa/core/log.h"
+#include "spa/train/trainer.h"
+
+namespace spa::python {
+
+namespace {
+
+train::TrainOptions resolve_options(const py::object& preset_obj, const py::object& config_obj) {
+  const std::string preset = preset_obj.is_none() ? "" : preset_obj.cast<std::string>();
+  const auto names = train::TrainOptions::preset_names();
+  if (!preset.empty() && std::find(names.begin(), names.end(), preset) == names.end())
+    throw py::value_error(fmt::format("spa.train: unknown preset '{}' (valid: {})", preset, fmt::join(names, ", ")));
+  Json config = Json::object();
+  std::string what = "spa.train config";
+  if (py::isinstance<py::dict>(config_obj)) {
+    config = py_to_json(config_obj, what);
+  } else if (!config_obj.is_none()) {
+    const fs::path path = to_path(config_obj, what, true);
+    config = read_json_file(path);
+    what = path.string();
+  }
+  try {
+    return train::TrainOptions::resolve(preset, config, what);
+  } catch (const Error& e) {
+    throw py::value_error(e.what());  // unknown keys, wrong types: a bad argument
+  }
+}
+
+py::dict train_avatar(const py::object& model_obj, const py::object& subject_obj, const py::object& out_obj,
+                      const py::object& preset, const py::object& config, const py::object& progress,
+                      const py::object& seed, bool resume, const py::object& stop_after) {
+  auto options = resolve_options(preset, config);
+  if (!seed.is_none()) {
+    const auto s = seed.cast<int64_t>();
+    if (s < 0) throw py::value_error(fmt::format("spa.train: seed = {} (must be >= 0)", s));
+    options.seed = static_cast<uint64_t>(s);
+  }
+  if (!stop_after.is_none()) options.stop_after = stop_after.cast<int64_t>();
+  if (!progress.is_none() && !PyCallable_Check(progress.ptr()))
+    throw py::type_error("spa.train: progress must be callable (it gets a dict per step)");
+
+  train::TrainRequest req;
+  req.subject = to_path(subject_obj, "spa.train subject", true);
+  req.out = to_path(out_obj, "spa.train out", false);
+  req.resume = resume;
+  std::shared_ptr<const body::SmplxModel> owned;
+  const body::SmplxModel* model = nullptr;
+  if (py::isinstance<BodyModel>(model_obj)) {
+    const auto& bm = model_obj.cast<const BodyModel&>();
+    model = &bm.model;
+    req.model_path = bm.path;
+  } else {
+    req.model_path = to_path(model_obj, "spa.train model", true);
+  }
+
+  std::unique_ptr<py::error_already_set> pending;  // raised by progress or a signal handler
+  req.on_step = [&](const train::StepInfo& s) {
+    py::gil_scoped_acquire gil;
+    try {
+      if (PyErr_CheckSignals() != 0) throw py::error_already_set();
+      if (progress.is_none()) return true;
+      py::dict loss;
+      for (const auto& [k, v] : *s.terms) loss[py::str(k)] = v;
+      py::dict info;
+      info["stage"] = s.stage;
+      info["step"] = s.step;
+      info["stage_steps"] = s.stage_steps;
+      info["done"] = s.done;
+      info["total"] = s.total;
+      info["loss"] = loss;
+      const py::object r = progress(info);
+      return !(py::isinstance<py::bool_>(r) && !r.cast<bool>());  // False stops, like Ctrl-C but silently
+    } catch (py::error_already_set& e) {
+      pending = std::make_unique<py::error_already_set>(std::move(e));
+      return false;
+    }
+  };
+
+  train::TrainResult result;
+  {
+    py::gil_scoped_release release;
+    if (!model) {
+      owned = std::make_shared<body::SmplxModel>(body::SmplxModel::load(req.model_path));
+      model = owned.get();
+    }
+    log::info("training preset '{}' (seed {}) on {} -> {}", options.preset, options.seed, req.subject.string(),
+              req.out.string());
+    result = train::train_avatar(*model, req, options);
+  }
+  if (pending) {
+    log::info("training stopped after {} of {} steps; {}/checkpoint.pt holds it: spa.train(..., resume=True) continues",
+              result.steps_done, result.steps_total, req.out.string());
+    throw *pending;
+  }
+  py::dict d;
+  d["completed"] = result.completed;
+  d["steps_done"] = result.steps_done;
+  d["steps_total"] = result.steps_total;
+  d["seconds"] = result.seconds;
+  d["out"] = req.out.string();
+  return d;
+}
+
+}  // namespace
+
+void bind_train(py::module_& m) {
+  m.def("train", &train_avatar, py::arg("model"), py::arg("subject"), py::arg("out"), py::arg("preset") = py::none(),
+        py::arg("config") = py::none(), py::arg("progress") = py::none(), py::arg("seed") = py::none(),
+        py::arg("resume") = false, py::arg("stop_after") = py::none(),
+        R"(Trains an avatar from a subject folder, as `spa train` (the same avatar for the same seed).
+
+model: a BodyModel or a model file; out: the avatar folder. preset: tiny | demo | cpu | paper
+(default: the config's "preset", else cpu); config: a dict or JSON file patched over the preset
+(train_config.json's keys). progress(info) is called after every step with {'stage', 'step',
+'stage_steps', 'done', 'total', 'loss': {term: value}}; returning False stops the run.
+Ctrl-C or an exception from progress stops at a checkpoint, then is re-raised; resume=True
+continues from out/checkpoint.pt. Returns {'completed', 'steps_done', 'steps_total', 'seconds',
+'out'}; the avatar: spa.Avatar.load(out).)");
+}
+
+}  // namespace spa::python
