@@ -4,6 +4,7 @@
 #pragma once
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
+#include <pybind11/stl.h>  // std::vector / std::array arguments and results
 #include <torch/types.h>
 
 #include <string>

@@ -13,7 +13,8 @@
 namespace spa::python {
 
 void bind_errors(py::module_& m) {
-  static py::exception<Error> error(m, "Error", PyExc_RuntimeError);
+  // Never destroyed: a static py::object would be released after the interpreter has gone.
+  static auto& error = *new py::exception<Error>(m, "Error", PyExc_RuntimeError);
   error.doc() = "Raised for spa's own failures (corrupt files, mismatched models, failed steps), with spa's message.";
   py::register_exception_translator([](std::exception_ptr p) {
     try {

@@ -12,7 +12,7 @@ import pytest
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(os.path.dirname(HERE))
-sys.path.insert(0, HERE)  # smplx_reference
+sys.path.insert(0, os.path.join(ROOT, "tests", "body"))  # smplx_reference.py, the numpy forward pass
 CLI = os.environ.get("SPA_CLI", os.path.join(ROOT, "build", "spa-cli"))
 FIXTURES = os.environ.get("SPA_PYTEST_FIXTURES", os.path.join(ROOT, "build", "tests", "python", "fixtures"))
 

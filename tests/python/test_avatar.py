@@ -25,7 +25,7 @@ def frame(world):
     return files[0]
 
 
-def test_pose_shapes_and_template(avatar, frame):
+def test_pose_shapes_and_template(avatar, model, frame):
     points, normals, labels, colors = avatar.pose(spa.load_params(frame))
     N = avatar.num_points
     assert points.shape == (1, N, 3) and normals.shape == (1, N, 3) and points.dtype == np.float32
@@ -33,14 +33,14 @@ def test_pose_shapes_and_template(avatar, frame):
     assert labels.shape == (N,) and set(np.unique(labels)) <= set(range(8)) and len(np.unique(labels)) == 8
     assert colors.shape == (N, 3) and colors.min() >= 0 and colors.max() <= 1
     # A batch of two poses is each pose on its own; a params file is its dict.
-    p = spa.load_params(frame)
-    two = {k: np.concatenate([v, avatar.template_params()[k]]) for k, v in p.items()}
+    p, template = spa.load_params(frame, model=model), avatar.template_params()
+    two = {k: np.concatenate([v, template[k]]) for k, v in p.items()}
     batch = avatar.pose(two)[0]
     np.testing.assert_allclose(batch[0], points[0], atol=1e-5)
     np.testing.assert_allclose(batch[1], avatar.pose()[0][0], atol=1e-5)
     np.testing.assert_allclose(avatar.pose(frame)[0], points, atol=0)
     # Posed points follow the body: their centre is near the posed body's.
-    body = spa.BodyModel(avatar.model_path, use_pca=False).forward(**spa.load_params(frame)).vertices[0]
+    body = model.forward(**p).vertices[0]
     assert np.linalg.norm(points[0].mean(0) - body.mean(0)) < 0.05
 
 

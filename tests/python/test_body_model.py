@@ -1,4 +1,4 @@
-"""spa.BodyModel: forward equals the numpy reference (smplx_reference.py) and `spa pose` to 1e-5 on
+"""spa.BodyModel: forward equals the numpy reference (tests/body/smplx_reference.py) and `spa pose` to 1e-5 on
 random batched parameters; smplx's keywords, defaults and batch rules; the model's arrays."""
 import os
 
@@ -23,22 +23,20 @@ def random_params(rng, B, nb=10, ne=10, hands=45):
 
 @pytest.fixture(scope="module")
 def ref(world):
-    return smplx_reference.Reference(world["model"])
+    return smplx_reference.Model(world["model"])
 
 
 def test_forward_equals_the_numpy_reference_batched(model, ref):
     p = random_params(np.random.default_rng(0), B=4)
     out = model.forward(**{k: v.astype(np.float32) for k, v in p.items()})
-    v, j, A, lmk = smplx_reference.forward(ref, p)
+    v, j, A, _ = ref.forward(p)
     assert out.vertices.dtype == np.float32 and out.vertices.flags["C_CONTIGUOUS"]
     assert out.vertices.shape == (4, model.num_vertices, 3)
     assert out.A.shape == (4, 55, 4, 4)
     np.testing.assert_allclose(out.vertices, v, atol=1e-5, rtol=0)
-    np.testing.assert_allclose(out.joints[:, :55], j, atol=1e-5, rtol=0)
+    assert out.joints.shape == j.shape  # 55 joints + landmarks
+    np.testing.assert_allclose(out.joints, j, atol=1e-5, rtol=0)
     np.testing.assert_allclose(out.A, A, atol=1e-5, rtol=0)
-    if lmk is not None:
-        assert out.joints.shape[1] == 55 + lmk.shape[1]
-        np.testing.assert_allclose(out.joints[:, 55:], lmk, atol=1e-5, rtol=0)
     # Each row on its own gives the same as in the batch.
     one = model.forward(**{k: v[2:3].astype(np.float32) for k, v in p.items()})
     np.testing.assert_allclose(one.vertices[0], out.vertices[2], atol=1e-6, rtol=0)
@@ -49,15 +47,17 @@ def test_pca_hands_and_flat_hand_mean_follow_smplx(world, ref):
     assert pca.use_pca and pca.num_pca_comps == 6 and not pca.flat_hand_mean and pca.num_betas == 10
     p = random_params(np.random.default_rng(1), B=2, hands=6)
     out = pca(**p, return_full_pose=True)  # float64 inputs are accepted
-    v, j, A, _ = smplx_reference.forward(ref, p, num_pca_comps=6)
+    v, j, A, _ = ref.forward(p, pca=6)
     np.testing.assert_allclose(out.vertices, v, atol=1e-5, rtol=0)
     assert out.full_pose.shape == (2, 165)
-    lh = p["left_hand_pose"] @ ref.hands_components[0][:6] + ref.hands_mean[0]
+    lh = p["left_hand_pose"] @ ref.hcl[:6] + ref.hml
     np.testing.assert_allclose(out.full_pose[:, 75:120], lh, atol=1e-5, rtol=0)
     flat = spa.BodyModel(world["model"], use_pca=False, flat_hand_mean=True)
     p = random_params(np.random.default_rng(2), B=1)
-    v, _, _, _ = smplx_reference.forward(ref, p, flat_hand_mean=True)
+    v, _, _, _ = ref.forward(p, flat_hand_mean=True)
     np.testing.assert_allclose(flat.forward(**p).vertices, v, atol=1e-5, rtol=0)
+    v, _, _, _ = ref.forward(p, correctives=False, flat_hand_mean=True)
+    np.testing.assert_allclose(flat.forward(**p, pose_correctives=False).vertices, v, atol=1e-5, rtol=0)
 
 
 def test_forward_equals_spa_pose(model, world, tmp_path):

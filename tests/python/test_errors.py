@@ -16,7 +16,7 @@ def test_forward_bad_shapes_dtypes_and_values(model):
         model.forward(left_hand_pose=np.zeros((1, 6)))  # PCA coefficients on a use_pca=False model
     with pytest.raises(ValueError, match="use_pca=False"):
         spa.BodyModel(model.model_path).forward(left_hand_pose=np.zeros((1, 45)))
-    with pytest.raises(ValueError, match="3 rows, but another parameter has 2"):
+    with pytest.raises(ValueError, match="body_pose: 2 rows, but another parameter has 3"):
         model.forward(body_pose=np.zeros((2, 63)), transl=np.zeros((3, 3)))
     with pytest.raises(ValueError, match="betas.*components"):
         model.forward(betas=np.zeros((1, 1000)))
@@ -74,7 +74,7 @@ def test_corrupt_and_mismatched_inputs_raise_spa_error(tmp_path, world):
     # An avatar posed with another body model (other vertices) is refused before any work.
     from conftest import run_cli
     run_cli("make-body-model", "--out", tmp_path / "other.npz", "--vertices", "2000", "--seed", "5")
-    with pytest.raises(spa.Error, match="avatar"):
+    with pytest.raises(spa.Error, match="trained on a body model with V="):
         spa.Avatar.load(world["avatar"], model=spa.BodyModel(tmp_path / "other.npz", use_pca=False))
 
 
@@ -86,7 +86,7 @@ def test_bad_options_raise_value_error(world, model, tmp_path):
         avatar.mesh({"transl": np.zeros((2, 3))})
     with pytest.raises(ValueError, match="unknown parameter 'pose'"):
         avatar.pose({"pose": np.zeros(3)})
-    with pytest.raises(ValueError, match="unknown part"):
+    with pytest.raises(ValueError, match="unknown body part 'tail'"):
         avatar.compose(world["avatar"], "tail")
     with pytest.raises(ValueError, match="composition mode"):
         avatar.compose(world["avatar"], "head", mode="blend")
