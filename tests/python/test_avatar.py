@@ -68,7 +68,11 @@ def test_evaluate_equals_spa_eval(avatar, world, tmp_path):
     for g, w in zip(got["rows"], want["rows"]):
         g, w = dict(g), dict(w)
         g.pop("seconds"), w.pop("seconds")  # inference time, not a result
-        assert g == pytest.approx(w, rel=1e-9), (g, w)
+        assert sorted(g) == sorted(w)
+        for k in ("frame", "method", "region"):
+            assert g[k] == w[k]
+        for k in set(g) - {"frame", "method", "region"}:
+            assert g[k] == pytest.approx(w[k], rel=1e-9, abs=1e-12), (k, g, w)
     assert got["train_seconds"] == want["train_seconds"]
     assert "cd_mm" in got["markdown"] or "CD" in got["markdown"]
 
