@@ -39,6 +39,23 @@ find_path(STB_INCLUDE_DIR stb_image.h PATH_SUFFIXES stb REQUIRED)
 # Debian's Python: the tests' real producer/consumer of .npy/.npz/.pkl files (with numpy), and the
 # interpreter the Python module is built for.
 find_program(SPA_PYTHON_EXECUTABLE NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
+if(SPA_PYTHON)
+  if(SPA_PYTHON_EXECUTABLE)
+    set(Python3_EXECUTABLE ${SPA_PYTHON_EXECUTABLE})  # Debian's /usr/bin/python3, not one on PATH
+  endif()
+  find_package(Python3 COMPONENTS Interpreter Development.Module QUIET)
+  if(Python3_FOUND)
+    find_package(pybind11 CONFIG QUIET)  # after Python3: pybind11 then builds for that interpreter
+  endif()
+  if(Python3_FOUND AND pybind11_FOUND)
+    # The module links the static spa_core into a shared object: its objects (thread-locals
+    # included) must be position-independent; one flag for every target keeps PCH reuse valid.
+    set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+  else()
+    message(STATUS "spa: Python module not built (needs python3-dev and pybind11-dev; scripts/setup.sh installs them)")
+    set(SPA_PYTHON OFF)
+  endif()
+endif()
 
 add_subdirectory(src)
 add_subdirectory(bench)

@@ -1,18 +1,7 @@
 # The Python module `spa` (issue #19): numpy in, numpy out, over spa_core. One file per concept;
 # module.cpp puts them together. Built into ${CMAKE_BINARY_DIR}/python (PYTHONPATH=build/python),
 # installed by `cmake --install build --component python`.
-if(SPA_PYTHON_EXECUTABLE)
-  set(Python3_EXECUTABLE ${SPA_PYTHON_EXECUTABLE})  # Debian's /usr/bin/python3, not one on PATH
-endif()
-find_package(Python3 COMPONENTS Interpreter Development.Module QUIET)
-if(Python3_FOUND)
-  find_package(pybind11 CONFIG QUIET)  # after Python3: pybind11 then builds for that interpreter
-endif()
-if(NOT Python3_FOUND OR NOT pybind11_FOUND)
-  message(STATUS "spa: Python module not built (needs python3-dev and pybind11-dev; scripts/setup.sh installs them)")
-  return()
-endif()
-
+# Python3 and pybind11 are found by the top-level CMakeLists.txt (which makes the build PIC).
 # NO_EXTRAS: no LTO and no strip (the link of a LibTorch-sized module is slow enough).
 pybind11_add_module(spa_python MODULE NO_EXTRAS
   module.cpp
@@ -28,8 +17,7 @@ pybind11_add_module(spa_python MODULE NO_EXTRAS
 )
 target_link_libraries(spa_python PRIVATE spa_core)
 target_compile_options(spa_python PRIVATE -Wall -Wextra -Wno-unused-parameter)
-# spa_core is a static library of position-dependent (PIE) objects: hiding its symbols lets the
-# linker resolve their PC-relative references inside the module instead of asking for -fPIC.
+# spa_core's symbols stay inside the module (not exported to other extensions).
 target_link_options(spa_python PRIVATE -Wl,--exclude-libs,ALL)
 set_target_properties(spa_python PROPERTIES OUTPUT_NAME spa
                                             LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/python
