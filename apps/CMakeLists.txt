@@ -20,6 +20,8 @@ add_library(spa_cli STATIC
   cli/verb_pose.cpp
   cli/verb_render.cpp
   cli/verb_train.cpp
+  cli/static_server.cpp
+  cli/verb_view.cpp
 )
 target_link_libraries(spa_cli PUBLIC spa_core spa_cli_util spa_bench)
 if(SPA_USE_PCH)

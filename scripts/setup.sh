@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Installs exactly the Debian packages spa needs that are missing. Idempotent; quiet when
-# nothing is to do. Usage: scripts/setup.sh [--tests]   (--tests adds what the tests use)
+# nothing is to do. Usage: scripts/setup.sh [--tests] [--web]   (--tests adds what the tests use
+# and implies --web; --web adds node, npm and chromium for the web viewer and its tests)
 set -euo pipefail
 
 packages=(
@@ -17,9 +18,22 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   pybind11-dev python3-dev                  # the Python module spa (python/, SPA_PYTHON)
 )
-if [[ "${1:-}" == "--tests" ]]; then
+tests=0 web=0
+for a in "$@"; do
+  case "$a" in
+    --tests) tests=1 web=1 ;;
+    --web) web=1 ;;
+    *) echo "setup: unknown option '$a' (valid: --tests, --web)" >&2; exit 2 ;;
+  esac
+done
+if ((tests)); then
   packages+=(python3-numpy python3-scipy)   # real producers of .npy/.npz/.pkl for the tests
   packages+=(python3-pytest)                # the Python module's tests (tests/python)
+fi
+if ((web)); then                            # web/: the viewer (three.js), glTF-Validator, Playwright
+  packages+=(chromium)
+  # Debian's node + npm, unless a node with npm is already there (a nodesource nodejs ships npm).
+  command -v node >/dev/null && command -v npm >/dev/null || packages+=(nodejs npm)
 fi
 
 missing=()
@@ -31,4 +45,16 @@ if ((${#missing[@]})); then
   SUDO=""; [[ $(id -u) -ne 0 ]] && SUDO=sudo
   $SUDO apt-get update -qq
   DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+fi
+
+# web/: npm ci from the lockfile (when it changed), then the viewer's dist/ (three.js copied in).
+if ((web)); then
+  cd "$(dirname "$0")/../web"
+  if [[ ! -f node_modules/.package-lock.json || package-lock.json -nt node_modules/.package-lock.json ]]; then
+    echo "setup: npm ci in web/"
+    npm ci --no-audit --no-fund --loglevel=error >/dev/null
+  fi
+  if [[ ! -f dist/index.html || -n "$(find src build.mjs -newer dist/index.html -print -quit)" ]]; then
+    node build.mjs >/dev/null
+  fi
 fi

@@ -32,6 +32,7 @@ const Verb kVerbs[] = {
     {"render", "render meshes, point clouds or avatars to PNG", verb_render},
     {"bench", "run a benchmark suite (body, kernels, data, mesh, animate, paper, startup)", verb_bench},
     {"demo", "the whole pipeline on the embedded synthetic default", verb_demo},
+    {"view", "serve the web viewer for a .glb on 127.0.0.1 and print the URL", verb_view},
 };
 
 void print_usage() {

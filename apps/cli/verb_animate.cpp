@@ -1,4 +1,5 @@
 #include <cstdio>
+#include <optional>
 
 #include "spa/body/smplx_model.h"
 #include "spa/cli/cli_util.h"
@@ -7,6 +8,7 @@
 #include "spa/core/log.h"
 #include "spa/pipeline/animate.h"
 #include "spa/pipeline/export_avatar.h"
+#include "spa/pipeline/fixed_topology.h"
 
 namespace spa::cli {
 
@@ -16,8 +18,8 @@ int verb_animate(const Args& args) {
                "(.pkl/.json/.npz).",
                "spa animate"};
   fs::path avatar_dir, motion, out, model_path;
-  std::string mesher = "spectral", frames, format = "ply", export_format;
-  int depth = 9, resolution = 0;
+  std::string mesher = "spectral", frames, format = "ply", export_format, topology = "remesh";
+  int depth = 9, resolution = 0, keyframes = 1;
   bool points = false, render = false;
   CommonOptions common;
   app.add_option("--avatar", avatar_dir, "Avatar folder (spa train or spa compose output)")->required();
@@ -32,23 +34,51 @@ int verb_animate(const Args& args) {
   app.add_flag("--points", points, "Also write the posed points with labels (PLY)");
   app.add_flag("--render", render, "Render a PNG per frame and a contact sheet");
   app.add_option("--export", export_format,
-                 "glb: also export a rigged glTF of the avatar in the canonical pose (loses pose-dependent offsets)");
+                 "glb: also write avatar.glb, the rigged avatar (canonical mesh, skin) with the motion as a skeletal "
+                 "clip (plain LBS: no pose-dependent offsets); glb-baked: also write avatar_baked.glb, the exact "
+                 "posed meshes (offsets included, --topology fixed) as morph targets with a weights animation");
+  app.add_option("--keyframes", keyframes, "glb-baked: a morph target every K frames (and the last)")->capture_default_str();
+  app.add_option("--topology", topology,
+                 "remesh: a new surface per frame; fixed: the rest mesh moved per frame (what glb-baked holds)")
+      ->capture_default_str();
   add_common_options(app, common);
   if (auto rc = parse_args(app, args)) return *rc;
   apply_common_options(common);
 
+  SPA_CHECK(export_format.empty() || export_format == "glb" || export_format == "glb-baked",
+            "--export: unknown format '{}'; valid: glb, glb-baked", export_format);
+  SPA_CHECK(topology == "remesh" || topology == "fixed", "--topology: unknown value '{}'; valid: remesh, fixed", topology);
+  SPA_CHECK(keyframes >= 1, "--keyframes {}: must be >= 1", keyframes);
+  SPA_CHECK(!motion.empty() || export_format == "glb",
+            "--motion is required (unless only --export glb, the rig without a clip, is asked for)");
   const auto avatar = pipeline::load_avatar_any(avatar_dir);
   const auto model = avatar.load_body_model(model_path);
-  if (!export_format.empty()) {
-    SPA_CHECK(export_format == "glb", "--export: unknown format '{}'; valid: glb", export_format);
+  ensure_writable_dir(out);
+  if (motion.empty()) {
     pipeline::export_avatar_glb(avatar, model, out / "avatar.glb", {});
-    log::info("wrote {}", (out / "avatar.glb").string());
-    if (motion.empty()) return 0;
+    log::info("wrote {} (no motion: the rig without a clip)", (out / "avatar.glb").string());
+    return 0;
   }
-  SPA_CHECK(!motion.empty(), "--motion is required (unless only --export is asked for)");
   const auto motion_frames = pipeline::load_motion(motion, model, pipeline::FrameRange::parse(frames));
+  const double fps = pipeline::motion_frame_rate(motion);
+  pipeline::ExportOptions eo;
+  eo.mesher.name = mesher;
+  eo.mesher.depth = depth;
+  eo.mesher.resolution = resolution;
+  if (export_format == "glb") {
+    pipeline::export_avatar_glb(avatar, model, out / "avatar.glb", eo, motion_frames, fps);
+    log::info("wrote {} ({} frames at {} fps)", (out / "avatar.glb").string(), motion_frames.size(), fps);
+  }
+  std::optional<pipeline::FixedTopology> fixed;
+  if (export_format == "glb-baked" || topology == "fixed") fixed = pipeline::fixed_topology(avatar, model, eo);
+  if (export_format == "glb-baked") {
+    const auto r = pipeline::export_baked_glb(avatar, model, *fixed, motion_frames, fps, keyframes, out / "avatar_baked.glb");
+    log::info("wrote {}: {} bytes, {} vertices, positions {}", (out / "avatar_baked.glb").string(), r.bytes,
+              fixed->mesh.num_vertices(), r.quantised ? fmt::format("int16 (step {:.2g} m)", r.step) : "float");
+  }
 
   pipeline::AnimateOptions opts;
+  if (topology == "fixed") opts.fixed = &*fixed;
   opts.mesher.name = mesher;
   opts.mesher.depth = depth;
   opts.mesher.resolution = resolution;

@@ -1,3 +1,4 @@
 target_sources(spa_core PRIVATE
+  gltf_baked.cpp
   gltf_export.cpp
 )

@@ -1,12 +1,11 @@
 #include "spa/export/gltf_export.h"
 
-#include <tiny_gltf.h>
-
 #include <algorithm>
 #include <cstring>
 #include <numeric>
 
 #include "spa/core/error.h"
+#include "gltf_buffers.h"
 
 namespace spa::exporter {
 
@@ -25,38 +24,55 @@ const std::vector<std::string>& smplx_joint_names() {
   return names;
 }
 
+using detail::add_accessor;
+using detail::add_float_accessor;
+using detail::add_view;
+
 namespace {
 
-// Appends raw bytes to buffer 0 (4-byte aligned) and returns a new buffer view index.
-int add_view(tinygltf::Model& m, const void* data, size_t bytes, int target) {
-  auto& buf = m.buffers[0].data;
-  while (buf.size() % 4) buf.push_back(0);
-  const size_t offset = buf.size();
-  buf.resize(offset + bytes);
-  std::memcpy(buf.data() + offset, data, bytes);
-  tinygltf::BufferView v;
-  v.buffer = 0;
-  v.byteOffset = offset;
-  v.byteLength = bytes;
-  if (target) v.target = target;
-  m.bufferViews.push_back(v);
-  return static_cast<int>(m.bufferViews.size() - 1);
-}
-
-int add_accessor(tinygltf::Model& m, int view, int component, int type, size_t count, bool normalized = false) {
-  tinygltf::Accessor a;
-  a.bufferView = view;
-  a.componentType = component;
-  a.type = type;
-  a.count = count;
-  a.normalized = normalized;
-  m.accessors.push_back(a);
-  return static_cast<int>(m.accessors.size() - 1);
+// The clip as one animation: a rotation channel per joint node, a translation channel for the root.
+void add_clip(tinygltf::Model& m, const SkeletalClip& clip, int64_t J, const std::string& where) {
+  const int64_t T = clip.frames();
+  SPA_CHECK(T > 0 && clip.fps > 0, "{}: animation '{}' needs frames and a positive frame rate, got {} frames at {} fps",
+            where, clip.name, T, clip.fps);
+  SPA_CHECK(static_cast<int64_t>(clip.rotations.size()) == T * J,
+            "{}: animation '{}' has {} rotations, expected {} frames x {} joints", where, clip.name,
+            clip.rotations.size(), T, J);
+  std::vector<float> times(T);
+  for (int64_t t = 0; t < T; ++t) times[t] = static_cast<float>(t / clip.fps);
+  const int input = add_float_accessor(m, times.data(), T, 1, 0, true);
+  tinygltf::Animation anim;
+  anim.name = clip.name;
+  auto add_channel = [&](const std::vector<float>& values, int comps, int node, const char* target_path) {
+    tinygltf::AnimationSampler s;
+    s.input = input;
+    s.output = add_float_accessor(m, values.data(), T, comps, 0, false);
+    s.interpolation = "LINEAR";
+    anim.samplers.push_back(s);
+    tinygltf::AnimationChannel c;
+    c.sampler = static_cast<int>(anim.samplers.size() - 1);
+    c.target_node = node;
+    c.target_path = target_path;
+    anim.channels.push_back(c);
+  };
+  std::vector<float> q(4 * T);
+  for (int64_t j = 0; j < J; ++j) {
+    for (int64_t t = 0; t < T; ++t) {
+      Eigen::Quaternionf r = clip.rotations[t * J + j].normalized();
+      // Consecutive keys in the same hemisphere, so LINEAR (slerp) takes the short way.
+      if (t > 0 && r.coeffs().dot(Eigen::Map<const Eigen::Vector4f>(&q[4 * (t - 1)])) < 0) r.coeffs() *= -1;
+      Eigen::Vector4f::Map(&q[4 * t]) = r.coeffs();  // Eigen's coeffs are x, y, z, w as glTF's
+    }
+    add_channel(q, 4, static_cast<int>(j), "rotation");
+  }
+  std::vector<float> tr(clip.root_translation.data(), clip.root_translation.data() + 3 * T);
+  add_channel(tr, 3, 0, "translation");
+  m.animations.push_back(anim);
 }
 
 }  // namespace
 
-void write_glb(const fs::path& path, const RiggedMesh& rig) {
+void write_glb(const fs::path& path, const RiggedMesh& rig, const SkeletalClip* clip) {
   const Mesh& mesh = rig.mesh;
   const int64_t V = mesh.num_vertices(), J = rig.rest_joints.rows();
   SPA_CHECK(V > 0 && mesh.num_faces() > 0, "{}: glTF export needs a triangle mesh, got {} vertices and {} faces",
@@ -106,8 +122,9 @@ void write_glb(const fs::path& path, const RiggedMesh& rig) {
     for (int k = 0; k < keep; ++k) sum += std::max(0.f, rig.weights(v, order[k]));
     SPA_CHECK(sum > 0, "{}: vertex {} has no positive skinning weight", path.string(), v);
     for (int k = 0; k < keep; ++k) {
-      joints[4 * v + k] = static_cast<uint16_t>(order[k]);
       weights[4 * v + k] = std::max(0.f, rig.weights(v, order[k])) / sum;
+      // glTF: a slot with zero weight names joint 0 (the validator warns otherwise).
+      joints[4 * v + k] = weights[4 * v + k] > 0 ? static_cast<uint16_t>(order[k]) : 0;
     }
   }
   const int jnt_acc = add_accessor(m, add_view(m, joints.data(), joints.size() * 2, TINYGLTF_TARGET_ARRAY_BUFFER),
@@ -127,6 +144,11 @@ void write_glb(const fs::path& path, const RiggedMesh& rig) {
     }
     prim.attributes["COLOR_0"] = add_accessor(m, add_view(m, rgba.data(), rgba.size(), TINYGLTF_TARGET_ARRAY_BUFFER),
                                               TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE, TINYGLTF_TYPE_VEC4, V, true);
+  }
+  if (rig.part_labels.size() > 0) {
+    SPA_CHECK(rig.part_labels.size() == V, "{}: {} part labels for {} vertices", path.string(), rig.part_labels.size(), V);
+    const std::vector<float> part(rig.part_labels.data(), rig.part_labels.data() + V);
+    prim.attributes["_PART"] = add_float_accessor(m, part.data(), V, 1, TINYGLTF_TARGET_ARRAY_BUFFER, false);
   }
   tinygltf::Mesh gm;
   gm.name = "avatar";
@@ -166,6 +188,7 @@ void write_glb(const fs::path& path, const RiggedMesh& rig) {
   scene.nodes = {0, static_cast<int>(J)};
   m.scenes.push_back(scene);
   m.defaultScene = 0;
+  if (clip) add_clip(m, *clip, J, path.string());
 
   write_file_atomic(path, [&](const fs::path& tmp) {
     tinygltf::TinyGLTF writer;

@@ -12,6 +12,7 @@
 #include "spa/io/image_io.h"
 #include "spa/io/mesh_io.h"
 #include "spa/io/ply.h"
+#include "spa/pipeline/fixed_topology.h"
 #include "spa/render/renderer.h"
 
 namespace spa::pipeline {
@@ -64,11 +65,17 @@ Mesh animate_frame(const CompositeAvatar& avatar, const body::SmplxModel& model,
   PosedComposite posed = pose_composite(avatar, model, params);
   st["pose"] += since(t);
   t = Clock::now();
-  Mesh mesh = mesh::reconstruct_surface(posed.points, posed.normals, options.mesher);
-  st["mesh"] += since(t);
-  t = Clock::now();
-  mesh.colors = aggregate_vertex_colors(mesh.vertices, posed.points, posed.colors, options.color_neighbours);
-  st["colour"] += since(t);
+  Mesh mesh;
+  if (options.fixed) {
+    mesh = fixed_topology_frame(*options.fixed, posed.points);  // colours are the rest mesh's
+    st["mesh"] += since(t);
+  } else {
+    mesh = mesh::reconstruct_surface(posed.points, posed.normals, options.mesher);
+    st["mesh"] += since(t);
+    t = Clock::now();
+    mesh.colors = aggregate_vertex_colors(mesh.vertices, posed.points, posed.colors, options.color_neighbours);
+    st["colour"] += since(t);
+  }
   if (posed_out) *posed_out = std::move(posed);
   return mesh;
 }
@@ -126,7 +133,7 @@ AnimateReport animate(const CompositeAvatar& avatar, const body::SmplxModel& mod
   j["seconds"] = report.seconds;
   j["frames_per_second"] = report.frames / std::max(report.seconds, 1e-9);
   j["stage_seconds"] = report.stage_seconds;
-  j["mesher"] = options.mesher.name;
+  j["mesher"] = options.fixed ? std::string("fixed") : options.mesher.name;
   j["avatar"] = avatar.root.string();
   write_json_file(out / "animate.json", j);
   write_text_atomic(out / "DONE", "");

@@ -58,6 +58,21 @@ FrameRange FrameRange::parse(const std::string& text) {
 
 bool is_motion_sequence(const fs::path& source) { return body::is_params_sequence(source); }
 
+double motion_frame_rate(const fs::path& source, double fallback) {
+  std::error_code ec;
+  if (fs::is_directory(source, ec) || source.extension() != ".npz") return fallback;
+  const auto z = io::read_npz(source);
+  for (const char* key : {"mocap_frame_rate", "mocap_framerate"}) {
+    auto it = z.find(key);
+    if (it == z.end()) continue;
+    const auto v = it->second.to_vector<double>();
+    SPA_CHECK(v.size() == 1 && v[0] > 0, "'{}': {} must be one positive number, got {} values{}", source.string(), key,
+              v.size(), v.empty() ? "" : fmt::format(" (first {})", v[0]));
+    return v[0];
+  }
+  return fallback;
+}
+
 std::vector<MotionFrame> load_motion(const fs::path& source, const body::SmplxModel& model, const FrameRange& range) {
   std::error_code ec;
   SPA_CHECK(fs::exists(source, ec), "motion source '{}' does not exist", source.string());

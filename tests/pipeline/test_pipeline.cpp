@@ -21,6 +21,7 @@
 #include "spa/pipeline/composite_avatar.h"
 #include "spa/pipeline/evaluate.h"
 #include "spa/pipeline/export_avatar.h"
+#include "../export/gltf_eval.h"
 #include "test_util.h"
 
 using namespace spa;
@@ -237,6 +238,41 @@ TEST_F(Pipeline, GlbExportLoadsBackWithSkeletonAndWeights) {
   EXPECT_EQ(rig.parents, model.parents());
   ASSERT_GT(rig.mesh.num_faces(), 100);
   for (int64_t v = 0; v < rig.weights.rows(); v += 97) EXPECT_NEAR(rig.weights.row(v).sum(), 1.0, 1e-4);
+}
+
+// glb-baked's key frame k is `spa animate --topology fixed`'s mesh of frame k (offsets included);
+// glb's clip has one key per frame at the take's 30 fps.
+TEST_F(Pipeline, BakedGlbFramesAreTheFixedTopologyMeshes) {
+  const fs::path out = path("baked");
+  ASSERT_EQ(run_cli({"animate", "--avatar", path("av_a").string(), "--motion", (path("subj_a") / "test").string(), "--out",
+                     out.string(), "--topology", "fixed", "--export", "glb-baked", "--quiet"}),
+            0);
+  std::vector<fs::path> plys;
+  for (const auto& e : fs::directory_iterator(out))
+    if (e.path().extension() == ".ply") plys.push_back(e.path());
+  std::sort(plys.begin(), plys.end());
+  ASSERT_EQ(plys.size(), 2u);
+  const auto m = test::load_glb((out / "avatar_baked.glb").string());
+  ASSERT_EQ(m.meshes[0].primitives[0].targets.size(), 2u);
+  EXPECT_TRUE(m.meshes[0].primitives[0].attributes.count("_PART"));
+  std::vector<MatX3f> frames;
+  for (size_t k = 0; k < plys.size(); ++k) {
+    const Mesh ply = io::read_mesh(plys[k]);
+    frames.push_back(test::morphed_frame(m, static_cast<int>(k)));
+    EXPECT_TRUE(test::all_close(frames.back().cast<double>(), ply.vertices.cast<double>(), 0, 1e-4)) << plys[k];
+  }
+  EXPECT_GT((frames[0] - frames[1]).rowwise().norm().mean(), 1e-3);  // it moves
+
+  ASSERT_EQ(run_cli({"animate", "--avatar", path("av_a").string(), "--motion", (path("subj_a") / "test").string(), "--out",
+                     out.string(), "--export", "glb", "--quiet"}),
+            0);
+  const auto rig = test::load_glb((out / "avatar.glb").string());
+  ASSERT_EQ(rig.animations.size(), 1u);
+  const auto times = test::key_times(rig);
+  ASSERT_EQ(times.size(), 2u);
+  EXPECT_NEAR(times[1], 1 / 30.0, 1e-6);
+  EXPECT_NE(run_cli({"animate", "--avatar", path("av_a").string(), "--out", out.string(), "--export", "glb-baked", "--quiet"}), 0);
+  EXPECT_NE(run_cli({"animate", "--avatar", path("av_a").string(), "--out", out.string(), "--export", "fbx", "--quiet"}), 0);
 }
 
 TEST_F(Pipeline, EvalWritesAllOutputsAndBaselines) {

@@ -15,6 +15,8 @@
 
 namespace spa::pipeline {
 
+struct FixedTopology;  // fixed_topology.h
+
 struct AnimateOptions {
   mesh::MesherOptions mesher;       // backend and its settings ("spectral" by default)
   std::string format = "ply";       // ply | obj (mesh files)
@@ -22,6 +24,9 @@ struct AnimateOptions {
   bool render = false;              // a PNG per frame and a contact sheet
   int color_neighbours = 4;         // K of the inverse-distance colour aggregation (METHOD.md section 7)
   bool verbose = false;             // per-stage timing breakdown
+  // Set: each frame's mesh is this rest mesh moved (fixed_topology.h, what the baked glTF holds)
+  // instead of a new surface meshed from the posed points.
+  const FixedTopology* fixed = nullptr;
 };
 
 struct AnimateReport {

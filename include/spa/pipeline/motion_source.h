@@ -27,6 +27,10 @@ struct FrameRange {
 // AMASS / GRAB), false for one params file.
 bool is_motion_sequence(const fs::path& source);
 
+// Frames per second of the source: an AMASS / GRAB .npz's mocap_frame_rate (or mocap_framerate)
+// when it has one, else `fallback` (X-Humans takes and params files carry no rate).
+double motion_frame_rate(const fs::path& source, double fallback = 30.0);
+
 // Reads the motion; throws spa::Error naming the source if it is missing, empty or unreadable.
 std::vector<MotionFrame> load_motion(const fs::path& source, const body::SmplxModel& model,
                                      const FrameRange& range = {});

@@ -1,0 +1,58 @@
+// spa view: serves the web viewer (web/dist, built by `npm run build` in web/) and one or two
+// .glb files on 127.0.0.1, and prints the URL to open (issue #18).
+#include <csignal>
+#include <cstdio>
+#include <cstdlib>
+
+#include "spa/cli/cli_util.h"
+#include "spa/cli/verbs.h"
+#include "spa/core/error.h"
+#include "spa/core/fs.h"
+#include "static_server.h"
+
+namespace spa::cli {
+namespace {
+volatile std::sig_atomic_t g_stop = 0;
+void on_signal(int) { g_stop = 1; }
+
+fs::path default_web_dir() {
+  if (const char* env = std::getenv("SPA_WEB_DIR")) return env;
+  return fs::path(SPA_SOURCE_DIR) / "web" / "dist";
+}
+}  // namespace
+
+int verb_view(const Args& args) {
+  CLI::App app{"Serve the web viewer on 127.0.0.1 for one .glb (or two side by side) and print the URL; "
+               "Ctrl-C stops it.",
+               "spa view"};
+  std::vector<fs::path> files;
+  fs::path web = default_web_dir();
+  int port = 8080;
+  app.add_option("FILE", files, "One or two .glb files (spa animate --export glb / glb-baked)")->required()->expected(1, 2);
+  app.add_option("--port", port, "Port on 127.0.0.1 (0: any free port)")->capture_default_str();
+  app.add_option("--web", web, "The built viewer folder (default: $SPA_WEB_DIR, else web/dist of the source tree)");
+  CommonOptions common;
+  add_common_options(app, common);
+  if (auto rc = parse_args(app, args)) return *rc;
+  apply_common_options(common);
+  for (const auto& f : files) {
+    std::error_code ec;
+    SPA_CHECK(fs::is_regular_file(f, ec), "'{}' is not a file", f.string());
+    SPA_CHECK(f.extension() == ".glb", "'{}': expected a .glb file, got extension '{}'", f.string(), f.extension().string());
+  }
+  SPA_CHECK(fs::is_regular_file(web / "index.html"),
+            "the viewer is not built: '{}' has no index.html (run scripts/setup.sh --web, or `npm ci && npm run build` "
+            "in web/)",
+            web.string());
+  StaticServer server(web, files, port);
+  std::string url = fmt::format("http://127.0.0.1:{}/?a={}", server.port(), server.file_url(0));
+  if (files.size() > 1) url += "&b=" + server.file_url(1);
+  std::printf("spa view: %s\n", url.c_str());
+  std::fflush(stdout);
+  std::signal(SIGINT, on_signal);
+  std::signal(SIGTERM, on_signal);
+  server.serve([] { return g_stop != 0; });
+  return 0;
+}
+
+}  // namespace spa::cli
