@@ -135,7 +135,8 @@ int verb_demo(const Args& args) {
   report += "## Animation of a test take (meshed by the spectral Poisson mesher)\n\n"
             "![animation](animation/alice/contact_sheet.png)\n\n"
             "Prediction beside the test scan of the same frame:\n\n![compare](renders/compare.png)\n\n"
-            "Rigged glTF of the avatar in the canonical pose: `animation/alice/avatar.glb`.\n\n";
+            "Rigged glTF of the avatar with this take as its animation clip: `animation/alice/avatar.glb` "
+            "(plays in any glTF viewer; `spa view animation/alice/avatar.glb` opens spa's).\n\n";
   report += "## Virtual try-on: alice wearing bob's clothes (body, arms, legs from bob)\n\n"
             "![try-on](animation/alice_wearing_bob/contact_sheet.png)\n\n";
   report += "## Training (alice)\n\n![loss](avatars/alice/loss_curve.png)\n\n";

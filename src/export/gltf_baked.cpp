@@ -1,5 +1,6 @@
 #include "spa/export/gltf_baked.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include "gltf_buffers.h"

@@ -2,7 +2,9 @@
 #pragma once
 #include <tiny_gltf.h>
 
+#include <algorithm>
 #include <cstring>
+#include <vector>
 
 namespace spa::exporter::detail {
 

@@ -3,10 +3,13 @@
 // and the exact positions (morph targets) at every key frame.
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include "gltf_eval.h"
 #include "spa/avatar/pose_avatar.h"
 #include "spa/avatar/skinning.h"
 #include "spa/core/error.h"
+#include "spa/core/json.h"
 #include "spa/core/torch_eigen.h"
 #include "spa/data/amass.h"
 #include "spa/io/npz.h"
@@ -14,6 +17,7 @@
 #include "spa/export/gltf_export.h"
 #include "spa/pipeline/export_avatar.h"
 #include "spa/pipeline/motion_source.h"
+#include "spa/render/renderer.h"
 #include "spa/synth/synthetic_model.h"
 #include "test_util.h"
 #include "web_fixture.h"
@@ -191,7 +195,7 @@ TEST(GltfAnimation, FrameRateIsAmassMocapRateElse30) {
   const auto motion = random_motion(3, 2);
   data::write_amass_npz(dir / "seq_stageii.npz", body::SmplxParams::cat(motion), model(), 60.0);
   EXPECT_DOUBLE_EQ(pipeline::motion_frame_rate(dir / "seq_stageii.npz"), 60.0);
-  EXPECT_DOUBLE_EQ(pipeline::motion_frame_rate(dir), 30.0);
+  EXPECT_DOUBLE_EQ(pipeline::motion_frame_rate(dir.path()), 30.0);
   io::NpzMap z = io::read_npz(dir / "seq_stageii.npz");
   const double bad = -1;
   z["mocap_frame_rate"] = io::make_npy<double>({}, &bad);
@@ -199,18 +203,48 @@ TEST(GltfAnimation, FrameRateIsAmassMocapRateElse30) {
   EXPECT_THROW(pipeline::motion_frame_rate(dir / "bad.npz"), Error);
 }
 
-// The viewer in Debian's chromium (web/tests/browser.mjs): `spa view` serves an animated rig and
-// a baked file side by side; the clip plays, the avatar moves, part mode recolours, no console errors.
-TEST(BrowserViewer, PlaysBothFilesAndShowsParts) {
+// The viewer in Debian's chromium (web/tests/browser.mjs): `spa view` serves a baked file and an
+// animated rig side by side; the clip plays, the avatar moves, part mode recolours, no console
+// errors, and the baked avatar's silhouette at frames 0 and 3 matches spa's own render of those
+// frames from the same camera (IoU >= 0.9).
+TEST(BrowserViewer, PlaysBothFilesAndMatchesSpaRenders) {
   SPA_REQUIRE_WEB("node", "node_modules/playwright-core", "dist/index.html", "/usr/bin/chromium");
   test::TempDir dir;
   const auto betas = torch::zeros({model().num_betas()});
   const auto motion = random_motion(4, 9);
   const auto clip = pipeline::motion_clip(model(), betas, motion, 30.0);
   exporter::write_glb(dir / "anim.glb", body_rig(betas), &clip);
-  exporter::write_baked_glb(dir / "baked.glb", body_baked(motion, 0.3f));
+  const auto baked = body_baked(motion, 0.3f);
+  exporter::write_baked_glb(dir / "baked.glb", baked);
+
+  render::RenderOptions ro;
+  ro.width = ro.height = 200;
+  ro.alpha = true;
+  ro.color = "grey";
+  for (const auto& k : baked.keys)
+    for (int64_t v = 0; v < k.rows(); ++v) ro.frame_box.extend(Eigen::Vector3f(k.row(v).transpose()));
+  const auto cam = render::render_camera(ro.frame_box, ro);
+  const float fov = 2 * std::atan(cam.tan_half_fov_y) * 180 / static_cast<float>(M_PI);
+  Json match;
+  match["cam"] = fmt::format("{},{},{},{},{},{},{},{},{},{}", cam.eye.x(), cam.eye.y(), cam.eye.z(), cam.forward.x(),
+                             cam.forward.y(), cam.forward.z(), cam.up.x(), cam.up.y(), cam.up.z(), fov);
+  match["size"] = fmt::format("{}x{}", ro.width, ro.height);
+  match["frames"] = Json::array();
+  for (int k : {0, 3}) {
+    Mesh m = baked.mesh;
+    m.vertices = baked.keys[k];
+    const Image img = render::render_mesh(m, ro);
+    std::string mask;
+    for (int y = 0; y < img.height; ++y)
+      for (int x = 0; x < img.width; ++x) mask += img.at(x, y)[3] >= 128 ? '1' : '0';
+    match["frames"].push_back({{"frame", k}, {"mask", mask}});
+  }
+  write_json_file(dir / "match.json", match);
   std::string out;
-  const int rc = test::run_node("tests/browser.mjs", {SPA_CLI_PATH, (dir / "anim.glb").string(), (dir / "baked.glb").string()}, &out);
+  const int rc = test::run_node("tests/browser.mjs", {SPA_CLI_PATH, (dir / "baked.glb").string(),
+                                                      (dir / "anim.glb").string(), "--match", (dir / "match.json").string()},
+                                &out);
   EXPECT_EQ(rc, 0) << out;
   EXPECT_NE(out.find("browser: OK"), std::string::npos) << out;
+  EXPECT_NE(out.find("frame 3 silhouette IoU"), std::string::npos) << out;
 }

@@ -22,6 +22,7 @@
 #include "spa/pipeline/evaluate.h"
 #include "spa/pipeline/export_avatar.h"
 #include "../export/gltf_eval.h"
+#include "../export/web_fixture.h"
 #include "test_util.h"
 
 using namespace spa;
@@ -272,7 +273,27 @@ TEST_F(Pipeline, BakedGlbFramesAreTheFixedTopologyMeshes) {
   ASSERT_EQ(times.size(), 2u);
   EXPECT_NEAR(times[1], 1 / 30.0, 1e-6);
   EXPECT_NE(run_cli({"animate", "--avatar", path("av_a").string(), "--out", out.string(), "--export", "glb-baked", "--quiet"}), 0);
+  EXPECT_NE(run_cli({"animate", "--avatar", path("av_a").string(), "--motion", (path("subj_a") / "test").string(), "--out",
+                     out.string(), "--export", "glb-baked", "--keyframes", "0", "--quiet"}),
+            0);
   EXPECT_NE(run_cli({"animate", "--avatar", path("av_a").string(), "--out", out.string(), "--export", "fbx", "--quiet"}), 0);
+}
+
+// The trained avatar's rig + clip and its baked file through the Khronos glTF-Validator.
+TEST_F(Pipeline, ExportedGlbFilesPassTheGltfValidator) {
+  SPA_REQUIRE_WEB("node", "node_modules/gltf-validator");
+  const fs::path out = path("validate");
+  ASSERT_EQ(run_cli({"animate", "--avatar", path("av_a").string(), "--motion", (path("subj_a") / "test").string(), "--out",
+                     out.string(), "--export", "glb", "--quiet"}),
+            0);
+  ASSERT_EQ(run_cli({"animate", "--avatar", path("av_a").string(), "--motion", (path("subj_a") / "test").string(), "--out",
+                     out.string(), "--export", "glb-baked", "--topology", "fixed", "--quiet"}),
+            0);
+  std::string text;
+  const int rc = test::run_node("tests/validate.mjs", {(out / "avatar.glb").string(), (out / "avatar_baked.glb").string()}, &text);
+  EXPECT_EQ(rc, 0) << text;
+  EXPECT_NE(text.find("avatar.glb: 0 errors, 0 warnings"), std::string::npos) << text;
+  EXPECT_NE(text.find("avatar_baked.glb: 0 errors, 0 warnings"), std::string::npos) << text;
 }
 
 TEST_F(Pipeline, EvalWritesAllOutputsAndBaselines) {

@@ -1,12 +1,19 @@
 // Browser test of the viewer: starts `spa-cli view A.glb [B.glb] --port 0`, opens the printed URL
 // in Debian's chromium (headless, through playwright-core; no browser download) and checks that
 // the model loads without console errors, the clip plays (the frame advances), frames 0 and the
-// last differ (the avatar moves) and the part-label mode recolours the avatar.
-// usage: node tests/browser.mjs SPA_CLI A.glb [B.glb]; exits 1 with the reason on a failure.
+// last differ (the avatar moves) and the part-label mode recolours the avatar. With --match
+// FILE.json ({cam, size, frames: [{frame, mask}]}, mask a string of 0/1 per pixel, row 0 at the
+// top: spa's own render of A's frame from camera `cam`), A's silhouette at each frame must match
+// (IoU >= 0.9).
+// usage: node tests/browser.mjs SPA_CLI A.glb [B.glb] [--match FILE.json]; exits 1 with the reason.
 import { spawn } from 'node:child_process';
+import { readFileSync } from 'node:fs';
 import { chromium } from 'playwright-core';
 
-const [spaCli, ...files] = process.argv.slice(2);
+const argv = process.argv.slice(2);
+const matchAt = argv.indexOf('--match');
+const match = matchAt >= 0 ? JSON.parse(readFileSync(argv.splice(matchAt, 2)[1], 'utf8')) : null;
+const [spaCli, ...files] = argv;
 const executablePath = process.env.CHROMIUM ?? '/usr/bin/chromium';
 const fail = (why) => { console.log(`browser: FAIL ${why}`); process.exitCode = 1; };
 

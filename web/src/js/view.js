@@ -28,7 +28,31 @@ export class View {
     this.controls.target.copy(centre);
     this.controls.update();
   }
+  // A fixed camera (spa's render camera: eye, unit forward and up, vertical fov in degrees) and a
+  // fixed canvas size in pixels, so a frame can be compared with spa's own render of it.
+  setCamera({ eye, forward, up, fov }, width, height) {
+    this.fixedSize = [width, height];
+    this.renderer.setPixelRatio(1);
+    this.renderer.setSize(width, height, false);
+    Object.assign(this.element.style, { flex: 'none', width: `${width}px`, height: `${height}px` });
+    this.camera.fov = fov;
+    this.camera.aspect = width / height;
+    this.camera.near = 0.01;
+    this.camera.far = 100;
+    this.camera.position.fromArray(eye);
+    this.camera.up.fromArray(up);
+    this.controls.target.set(eye[0] + forward[0], eye[1] + forward[1], eye[2] + forward[2]);
+    this.camera.lookAt(this.controls.target);
+    this.camera.updateProjectionMatrix();
+    this.controls.enabled = false;
+  }
+  // Black, unlit avatar on the white background: its silhouette.
+  setSilhouette(on) {
+    this.silhouetteMaterial ??= new THREE.MeshBasicMaterial({ color: 0x000000, side: THREE.DoubleSide });
+    this.scene.overrideMaterial = on ? this.silhouetteMaterial : null;
+  }
   render() {
+    if (this.fixedSize) return this.renderer.render(this.scene, this.camera);
     const { clientWidth: w, clientHeight: h } = this.element;
     if (w && h && (this.renderer.domElement.width !== Math.floor(w * window.devicePixelRatio))) {
       this.renderer.setSize(w, h, false);
