@@ -99,6 +99,7 @@ try {
   if (state.hasParts) {
     await page.evaluate(() => window.spaViewer.setParts(true));
     const parts = await grab(page);
+    if (process.env.SPA_SCREENSHOT) await page.screenshot({ path: process.env.SPA_SCREENSHOT });  // for the README
     let changed = 0, inside = 0;
     for (let i = 0; i < parts.mask.length; i++) {
       if (!parts.mask[i] || !last.mask[i]) continue;
@@ -109,7 +110,6 @@ try {
     console.log(`browser: part mode recolours ${(100 * changed / Math.max(inside, 1)).toFixed(1)}% of the avatar`);
     if (changed < 0.2 * inside) fail(`part mode changed only ${changed} of ${inside} avatar pixels`);
   }
-  if (process.env.SPA_SCREENSHOT) await page.screenshot({ path: process.env.SPA_SCREENSHOT });  // for the README
   if (errors.length) fail(`console errors: ${errors.join(' | ')}`);
   if (!process.exitCode) console.log('browser: OK');
 } catch (e) {
