@@ -14,6 +14,7 @@ add_library(spa_cli STATIC
   cli/verb_compose.cpp
   cli/verb_demo.cpp
   cli/verb_eval.cpp
+  cli/verb_launch.cpp
   cli/verb_make_body_model.cpp
   cli/verb_make_subject.cpp
   cli/verb_model_info.cpp

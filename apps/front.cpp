@@ -78,6 +78,9 @@ int main(int argc, char** argv) {
   // environment before exec (passive: spinning threads made 2-thread runs up to 10x slower on a
   // busy machine, KERNELS.md). A value already set wins.
   setenv("OMP_WAIT_POLICY", "passive", 0);
+  // c10d logs through glog, read at LibTorch's load: without this a refused port prints three
+  // glog lines before spa's own one-line error (spa train --dist). A value already set wins.
+  setenv("GLOG_minloglevel", "3", 0);
   const std::string full = full_program();
   argv[0] = const_cast<char*>(full.c_str());
   execv(full.c_str(), argv);

@@ -7,6 +7,7 @@ set -euo pipefail
 packages=(
   build-essential cmake pkg-config
   libtorch-dev libopenblas0-openmp          # LibTorch; OpenBLAS-OpenMP is 50x faster than reference BLAS
+  libgloo-dev                               # headers of c10d's ProcessGroupGloo (spa train --dist)
   libeigen3-dev libnanoflann-dev            # linear algebra, KD-trees
   zlib1g-dev libstb-dev                     # npz (DEFLATE), PNG/JPEG
   libcli11-dev nlohmann-json3-dev libspdlog-dev libfmt-dev

@@ -18,7 +18,7 @@ if(SPA_USE_PCH)
 endif()
 
 # Areas in layer order (docs/ARCHITECTURE.md; tests/layers_check.py enforces it).
-foreach(area core io geometry losses nn body data mesh avatar train eval render export pipeline synth)
+foreach(area core dist io geometry losses nn body data mesh avatar train eval render export pipeline synth)
   add_subdirectory(${area})
 endforeach()
 if(SPA_WITH_OPEN3D)

@@ -21,7 +21,7 @@ function(spa_add_test name)
                        PROPERTIES ENVIRONMENT "OMP_WAIT_POLICY=passive" TIMEOUT 600)
 endfunction()
 
-foreach(area core io body data geometry losses nn mesh avatar train eval render export pipeline synth cli)
+foreach(area core dist io body data geometry losses nn mesh avatar train eval render export pipeline synth cli)
   add_subdirectory(${area})
 endforeach()
 

@@ -33,6 +33,7 @@ const Verb kVerbs[] = {
     {"bench", "run a benchmark suite (body, kernels, data, mesh, animate, paper, startup)", verb_bench},
     {"demo", "the whole pipeline on the embedded synthetic default", verb_demo},
     {"view", "serve the web viewer for a .glb on 127.0.0.1 and print the URL", verb_view},
+    {"launch", "run N ranks of a verb on this machine (spa launch --nproc 2 -- train ...)", verb_launch},
 };
 
 void print_usage() {

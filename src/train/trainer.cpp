@@ -7,6 +7,8 @@
 #include <optional>
 #include <random>
 
+#include <unistd.h>
+
 #include "spa/nn/module_io.h"
 #include "spa/avatar/pose_avatar.h"
 #include "spa/avatar/semantic_samples.h"
@@ -16,6 +18,7 @@
 #include "spa/core/progress.h"
 #include "spa/core/torch_eigen.h"
 #include "spa/data/regions.h"
+#include "spa/dist/gradient_sync.h"
 #include "spa/geometry/surface_sampling.h"
 #include "spa/data/xhumans.h"
 #include "spa/geometry/emd.h"
@@ -87,7 +90,7 @@ struct ScanBatch {
 class Trainer {
  public:
   Trainer(const body::SmplxModel& model, const TrainRequest& req, const TrainOptions& o)
-      : model_(model), req_(req), o_(o) {}
+      : model_(model), req_(req), o_(o), group_(req.group ? req.group : dist::ProcessGroup::single()) {}
 
   TrainResult run();
 
@@ -104,7 +107,17 @@ class Trainer {
   void begin_stage(int stage);  // state a stage needs before its first step
   void end_stage(int stage);    // results a stage leaves for the next
   std::unique_ptr<torch::optim::Optimizer> make_optimizer(int stage);
-  ScanBatch sample_scans(const std::vector<int>& frames, int64_t m, uint64_t seed, bool regions);
+  // `first`: the global batch index of frames[0], so that a rank's shard draws exactly the
+  // samples the whole batch would draw for those items in one process.
+  ScanBatch sample_scans(const std::vector<int>& frames, int64_t m, uint64_t seed, bool regions, int64_t first = 0);
+  // Data parallel (no-ops in one process): this rank's part of a global batch of n; the
+  // shard-weighted all-reduce of the step's gradients (when `learn`) and loss terms; rank 0's
+  // parameters and learned tensors on every rank.
+  dist::Shard shard(int64_t n) const { return dist::shard_of(n, group_->rank(), group_->size()); }
+  void sync_step(torch::optim::Optimizer& opt, bool learn, int64_t local, int64_t global, LossRow& row, int stage,
+                 int64_t step);
+  void broadcast_state(const std::string& what);
+  bool lead() const { return group_->lead(); }
   torch::Tensor lbs_reg_loss();
   torch::Tensor garment_surface_loss(const geometry::SurfaceSamples& ts, const torch::Tensor& x,
                                      const torch::Tensor& posed);
@@ -119,6 +132,7 @@ class Trainer {
   const body::SmplxModel& model_;
   TrainRequest req_;
   TrainOptions o_;
+  std::shared_ptr<dist::ProcessGroup> group_;
   std::string subject_desc_;
 
   // data
@@ -300,12 +314,12 @@ void Trainer::build_networks() {
   }
 }
 
-ScanBatch Trainer::sample_scans(const std::vector<int>& frames, int64_t m, uint64_t seed, bool regions) {
+ScanBatch Trainer::sample_scans(const std::vector<int>& frames, int64_t m, uint64_t seed, bool regions, int64_t first) {
   ScanBatch b;
   std::vector<torch::Tensor> P, N, C, R;
   for (size_t i = 0; i < frames.size(); ++i) {
     const auto& f = frames_[frames[i]];
-    auto s = geometry::sample_surface(f.scan, m, mix(seed, i), f.face_weights);
+    auto s = geometry::sample_surface(f.scan, m, mix(seed, static_cast<uint64_t>(first) + i), f.face_weights);
     P.push_back(to_t(s.points));
     N.push_back(to_t(s.normals));
     C.push_back(s.colors.rows() == m ? to_t(s.colors) : torch::full({m, 3}, 0.5f));
@@ -394,12 +408,14 @@ LossRow Trainer::step_stage0(torch::optim::Optimizer& opt) {
 LossRow Trainer::step_geometry(torch::optim::Optimizer& opt, int64_t step) {
   const auto& L = o_.loss;
   const bool ref = L.mode == "ref";
-  const auto fr = batch_frames(o_.seed, kGeometry, step, o_.batch, static_cast<int>(frames_.size()));
+  const auto all = batch_frames(o_.seed, kGeometry, step, o_.batch, static_cast<int>(frames_.size()));
+  const auto sh = shard(static_cast<int64_t>(all.size()));
+  const std::vector<int> fr(all.begin() + sh.begin, all.begin() + sh.end);  // this rank's frames
   const int64_t B = static_cast<int64_t>(fr.size()), N = o_.points;
   // Template samples (template space) and target scan samples (pose space), N each (ref).
   const auto ts = geometry::sample_surface(template_scan_, N, seed_of(o_.seed, kGeometry, step, 1000), template_face_weights());
   const auto x = to_t(ts.points), n = to_t(ts.normals);  // [N,3]
-  const auto scans = sample_scans(fr, N, seed_of(o_.seed, kGeometry, step), true);
+  const auto scans = sample_scans(fr, N, seed_of(o_.seed, kGeometry, step), true, sh.begin);
   std::vector<torch::Tensor> conds, bones;
   for (int f : fr) {
     conds.push_back(frames_[f].cond);
@@ -467,12 +483,11 @@ LossRow Trainer::step_geometry(torch::optim::Optimizer& opt, int64_t step) {
   }
   SPA_CHECK(torch::isfinite(total).item<bool>(), "geometry step {}: the loss is not finite ({}); lower the "
             "learning rates or check the scans", step, total.item<double>());
-  if (total.requires_grad()) {
-    total.backward();
-    opt.step();
-  }
   row["total"] = total.item<double>();
-  (void)B;
+  const bool learn = total.requires_grad();
+  if (learn) total.backward();
+  sync_step(opt, learn, B, static_cast<int64_t>(all.size()), row, kGeometry, step);
+  if (learn) opt.step();
   return row;
 }
 
@@ -500,7 +515,9 @@ LossRow Trainer::step_semantic(torch::optim::Optimizer& opt, int64_t step) {
 LossRow Trainer::step_autoencoder(torch::optim::Optimizer& opt, int64_t step) {
   const int64_t P = color_pool_.size(0);
   auto gen = at::detail::createCPUGenerator(seed_of(o_.seed, kAutoencoder, step));
-  const auto idx = torch::randint(P, {std::min<int64_t>(o_.ae_batch, P)}, gen, torch::kInt64);
+  const auto all = torch::randint(P, {std::min<int64_t>(o_.ae_batch, P)}, gen, torch::kInt64);
+  const auto sh = shard(all.size(0));
+  const auto idx = all.slice(0, sh.begin, sh.end);  // this rank's colours
   const auto c = color_pool_.index_select(0, idx);
   opt.zero_grad();
   const auto z = encoder_->forward(c);
@@ -510,13 +527,17 @@ LossRow Trainer::step_autoencoder(torch::optim::Optimizer& opt, int64_t step) {
   auto lz = z.pow(2).mean();
   auto total = l1 + o_.ae_latent_l2 * lz;
   total.backward();
+  LossRow row{{"total", total.item<double>()}, {"color_l1", l1.item<double>()}};
+  sync_step(opt, true, sh.size(), all.size(0), row, kAutoencoder, step);
   opt.step();
-  return {{"total", total.item<double>()}, {"color_l1", l1.item<double>()}};
+  return row;
 }
 
 LossRow Trainer::step_appearance(torch::optim::Optimizer& opt, int64_t step) {
-  const auto fr = batch_frames(o_.seed, kAppearance, step, o_.batch, static_cast<int>(frames_.size()));
-  const auto scans = sample_scans(fr, o_.appearance_points, seed_of(o_.seed, kAppearance, step), false);
+  const auto all = batch_frames(o_.seed, kAppearance, step, o_.batch, static_cast<int>(frames_.size()));
+  const auto sh = shard(static_cast<int64_t>(all.size()));
+  const std::vector<int> fr(all.begin() + sh.begin, all.begin() + sh.end);  // this rank's frames
+  const auto scans = sample_scans(fr, o_.appearance_points, seed_of(o_.seed, kAppearance, step), false, sh.begin);
   std::vector<torch::Tensor> posed;
   for (int f : fr) posed.push_back(posed_cache_[f]);
   const auto ref = torch::stack(posed);  // [B,N,3]
@@ -532,8 +553,10 @@ LossRow Trainer::step_appearance(torch::optim::Optimizer& opt, int64_t step) {
   auto mse = torch::mse_loss(c, scans.colors);  // eq. (15)
   auto total = o_.w_color * mse;
   total.backward();
+  LossRow row{{"total", total.item<double>()}, {"color_mse", mse.item<double>()}};
+  sync_step(opt, true, sh.size(), static_cast<int64_t>(all.size()), row, kAppearance, step);
   opt.step();
-  return {{"total", total.item<double>()}, {"color_mse", mse.item<double>()}};
+  return row;
 }
 
 void Trainer::begin_stage(int stage) {
@@ -588,7 +611,7 @@ void Trainer::begin_stage(int stage) {
 
 void Trainer::end_stage(int stage) {
   torch::NoGradGuard ng;
-  if (stage == kAutoencoder) {
+  if (stage == kAutoencoder && lead()) {
     // Kept next to the avatar so that later subjects can reuse it (config key color_autoencoder).
     io::NpzMap arrays;
     for (auto& [k, v] : nn::module_state(*encoder_)) arrays["encoder/" + k] = io::tensor_to_npy(v);
@@ -611,6 +634,33 @@ void Trainer::end_stage(int stage) {
     sem_normals_ = to_t(nrm);
     sem_colors_ = to_t(col);
   }
+}
+
+void Trainer::sync_step(torch::optim::Optimizer& opt, bool learn, int64_t local, int64_t global, LossRow& row,
+                        int stage, int64_t step) {
+  if (group_->size() == 1) return;
+  std::vector<torch::Tensor> params;
+  if (learn)
+    for (auto& g : opt.param_groups())
+      for (const auto& p : g.params()) params.push_back(p);
+  dist::allreduce_gradients(*group_, params, static_cast<double>(local) / static_cast<double>(global), &row,
+                            fmt::format("{} step {}", stage_name(stage), step));
+}
+
+void Trainer::broadcast_state(const std::string& what) {
+  if (group_->size() == 1) return;
+  // Every float tensor a later step reads: the ranks then agree bit for bit, whatever thread
+  // counts or libraries they run with. Integer tensors (semantic face ids, labels) come from the
+  // same seeds or the same checkpoint on every rank.
+  std::vector<torch::Tensor> ts;
+  for (const auto& [name, m] : modules()) {
+    for (const auto& p : m->parameters()) ts.push_back(p);
+    for (const auto& b : m->buffers())
+      if (b.scalar_type() == torch::kFloat32) ts.push_back(b);
+  }
+  for (const auto* t : {&sem_points_, &sem_normals_, &sem_colors_, &semantic_.positions, &features_})
+    if (t->defined()) ts.push_back(*t);
+  dist::broadcast_tensors(*group_, ts, what);
 }
 
 CheckpointState Trainer::snapshot(int stage, int64_t step, torch::optim::Optimizer* opt) {
@@ -687,20 +737,53 @@ Avatar Trainer::make_avatar() const {
 }
 
 TrainResult Trainer::run() {
-  ensure_writable_dir(req_.out);
+  // Only rank 0 touches the output folder; in a group the others may run on machines without it.
   const fs::path ckpt = req_.out / "checkpoint.pt";
-  SPA_CHECK(req_.resume || !fs::exists(ckpt),
-            "'{}' holds a checkpoint of an unfinished run: pass --resume to continue it, or choose another --out",
-            ckpt.string());
+  if (lead()) {
+    ensure_writable_dir(req_.out);
+    SPA_CHECK(req_.resume || !fs::exists(ckpt),
+              "'{}' holds a checkpoint of an unfinished run: pass --resume to continue it, or choose another --out",
+              ckpt.string());
+  }
   prepare();
+  const int world = group_->size();
+  SPA_CHECK(world <= o_.batch && world <= o_.ae_batch, "WORLD_SIZE={} is larger than the batch ({} frames per step, "
+            "ae_batch {}): every rank needs a share of each step; run at most {} ranks or raise batch", world, o_.batch,
+            o_.ae_batch, std::min(o_.batch, o_.ae_batch));
   build_networks();
-  write_json_file(req_.out / "train_config.json", o_.to_json());
+  if (lead()) write_json_file(req_.out / "train_config.json", o_.to_json());
+
+  // --resume in a group: rank 0's checkpoint, sent to every rank (no shared file system needed),
+  // so that any world size continues any checkpoint: its state holds no per-rank part.
+  fs::path resume_from = ckpt;
+  bool have_ckpt = req_.resume && lead() && fs::exists(ckpt);
+  struct RemoveOnExit {
+    fs::path path;
+    ~RemoveOnExit() {
+      std::error_code ec;
+      if (!path.empty()) fs::remove(path, ec);
+    }
+  } received;
+  if (world > 1 && req_.resume) {
+    std::string bytes;
+    if (have_ckpt) {
+      const auto b = read_file_bytes(ckpt);
+      bytes.assign(b.begin(), b.end());
+    }
+    group_->broadcast_bytes(bytes, 0, "sending rank 0's checkpoint");
+    have_ckpt = !bytes.empty();
+    if (have_ckpt && !lead()) {
+      resume_from = received.path =
+          fs::temp_directory_path() / fmt::format("spa-resume-{}-rank{}.pt", getpid(), group_->rank());
+      write_text_atomic(resume_from, bytes);
+    }
+  }
 
   int start_stage = 0;
   int64_t start_step = 0;
   std::optional<CheckpointState> resumed;
-  if (req_.resume && fs::exists(ckpt)) {
-    resumed = read_checkpoint(ckpt, modules());
+  if (have_ckpt) {
+    resumed = read_checkpoint(resume_from, modules());
     // Only run-control keys may differ between the interrupted run and its continuation.
     Json a = resumed->options, b = o_.to_json();
     for (const char* k : {"stop_after", "checkpoint_every"}) {
@@ -716,6 +799,7 @@ TrainResult Trainer::run() {
   } else if (req_.resume) {
     log::info("no checkpoint in {}: starting from the beginning", req_.out.string());
   }
+  broadcast_state("rank 0's initial parameters");
 
   TrainResult result;
   std::array<int64_t, kNumStages> totals{};
@@ -737,10 +821,11 @@ TrainResult Trainer::run() {
     const int64_t total = totals[stage];
     int64_t step = stage == start_stage ? start_step : 0;
     auto opt = make_optimizer(stage);
-    if (resumed && stage == start_stage && resumed->has_optimizer) load_optimizer(ckpt, *opt);
+    if (resumed && stage == start_stage && resumed->has_optimizer) load_optimizer(resume_from, *opt);
     Progress prog(stage_name(stage), total);
     prog.start_at(step);
     auto save = [&](int st, int64_t sp, torch::optim::Optimizer* op) {
+      if (!lead()) return;
       const double before = seconds_before_;
       seconds_before_ = elapsed();
       write_checkpoint(ckpt, snapshot(st, sp, op));
@@ -773,6 +858,7 @@ TrainResult Trainer::run() {
         save(stage, step + 1, opt.get());
     }
     prog.finish();
+    broadcast_state(fmt::format("rank 0's parameters after {}", stage_name(stage)));
     end_stage(stage);
     if (stage + 1 < kNumStages) save(stage + 1, 0, nullptr);
   }
@@ -782,6 +868,7 @@ TrainResult Trainer::run() {
   result.seconds = elapsed();
   result.avatar = make_avatar();
   result.avatar.provenance.train_seconds = result.seconds;
+  if (!lead()) return result;
   result.avatar.save(req_.out);
   log_.write_csv(req_.out / "train_log.csv");
   write_loss_plot(log_, req_.out / "loss_curve.png");

@@ -20,6 +20,7 @@ int verb_render(const Args& args);
 int verb_bench(const Args& args);
 int verb_demo(const Args& args);
 int verb_view(const Args& args);
+int verb_launch(const Args& args);
 
 // The verbs and the bench suites by name, in the order `spa --help` / `spa bench --help` list them.
 std::vector<std::string> verb_names();

@@ -5,18 +5,20 @@
 //   semantic    fixed (face, barycentric) samples of the body model fitted onto the template scan
 //   autoencoder colour autoencoder on the subject's scan colours
 //   appearance  per-point features through the frozen decoder, K-NN inverse-distance aggregation
-// Output folder: the avatar (avatar.json + avatar.npz, avatar/avatar.h), train_config.json (the
+// Output folder (rank 0 only in a data-parallel run): the avatar (avatar.json + avatar.npz, avatar/avatar.h), train_config.json (the
 // resolved config), train_log.csv (loss terms per step), loss_curve.png, and while training
 // checkpoint.pt (atomic, every checkpoint_every steps; removed when the avatar is written).
 #pragma once
 #include <torch/torch.h>
 
 #include <functional>
+#include <memory>
 #include <string>
 
 #include "spa/avatar/avatar.h"
 #include "spa/body/smplx_model.h"
 #include "spa/core/fs.h"
+#include "spa/dist/process_group.h"
 #include "spa/train/loss_log.h"
 #include "spa/train/train_options.h"
 
@@ -38,6 +40,12 @@ struct TrainRequest {
   // Called after every step; returning false stops the run as stop_after does (a checkpoint is
   // written, TrainResult::completed is false, --resume continues it).
   std::function<bool(const StepInfo&)> on_step;
+  // Data parallel (issue #17): every rank runs every stage; a step's batch of frames is split
+  // across ranks and gradients are summed shard-weighted before each optimizer step; stages
+  // without a batch of frames (stage 0, semantic) run the same on every rank and take rank 0's
+  // result. Only rank 0 writes to `out`; the others read rank 0's checkpoint on --resume, so
+  // any world size resumes any checkpoint. Null = one process.
+  std::shared_ptr<dist::ProcessGroup> group;
 };
 
 struct TrainResult {

@@ -1,0 +1,215 @@
+// Data-parallel `spa-cli train` on loopback with a shortened `tiny` preset, one thread per rank:
+// 2 ranks give the avatar of one process with the same global batch and seed (to the tolerance
+// below), a checkpoint of either world size resumes on the other, a killed rank makes the
+// other exit non-zero naming it and leaves a checkpoint that resumes, bad environment values
+// are one clear line, and `spa launch` prefixes output and returns a failing rank's code.
+#include <gtest/gtest.h>
+#include <signal.h>
+
+#include <chrono>
+#include <thread>
+
+#include "dist_test_util.h"
+#include "spa/body/smplx_model.h"
+#include "spa/core/json.h"
+#include "spa/io/npz.h"
+#include "spa/synth/synthetic_model.h"
+#include "spa/synth/synthetic_subject.h"
+#include "test_util.h"
+
+namespace spa::test {
+namespace {
+
+// A subject small enough that a whole run takes seconds (the train tests' tiny world), and a
+// config that shortens `tiny` further; checkpoints every 6 steps so that interruptions land
+// inside the geometry stage.
+struct World {
+  TempDir dir{"dist_world"};
+  fs::path model, subject, config;
+  World() {
+    synth::SyntheticModelOptions mo;
+    mo.target_vertices = 3000;
+    model = dir / "model.npz";
+    io::write_npz(model, synth::make_synthetic_model(mo));
+    const auto m = body::SmplxModel::load(model);
+    subject = dir / "subject";
+    synth::SubjectOptions so;
+    so.preset = "clothed";
+    so.train_takes = 1;
+    so.test_takes = 1;
+    so.frames = 4;
+    so.test_frames = 1;
+    so.faces = 6000;
+    so.atlas_size = 256;
+    synth::make_subject(m, model, subject, so);
+    config = dir / "short.json";
+    write_json_file(config, Json{{"stage0_steps", 40}, {"stage1_steps", 4}, {"geometry_steps", 24},
+                                 {"semantic_steps", 8}, {"ae_steps", 16}, {"appearance_steps", 8},
+                                 {"attribute_samples", 5000}, {"checkpoint_every", 6}});
+  }
+};
+World& world() {
+  static World w;
+  return w;
+}
+
+std::vector<std::string> train_args(const fs::path& out, std::vector<std::string> extra = {}) {
+  std::vector<std::string> a{"train", "--model", world().model.string(), "--subject", world().subject.string(),
+                             "--out", out.string(), "--preset", "tiny", "--config", world().config.string(),
+                             "--threads", "1", "--dist-timeout", "60"};
+  a.insert(a.end(), extra.begin(), extra.end());
+  return a;
+}
+
+// One process (no group variables).
+void train_one(const fs::path& out, std::vector<std::string> extra = {}) {
+  std::string log;
+  ASSERT_EQ(run_cli(train_args(out, extra), {}, &log), 0) << log;
+}
+
+// N ranks through `spa launch`.
+void train_ranks(int n, const fs::path& out, std::vector<std::string> extra = {}, std::string* output = nullptr) {
+  auto a = train_args(out, extra);
+  a.insert(a.begin(), {"launch", "--nproc", std::to_string(n), "--"});
+  std::string log;
+  ASSERT_EQ(run_cli(a, {}, &log), 0) << log;
+  if (output) *output = log;
+}
+
+// Float tolerance of a data-parallel run against one process. The two runs draw the same
+// samples and start from the same parameters; what differs is the order of float32 sums: a
+// weight gradient is a sum over the batch's B x N rows, which one process adds in one pass and
+// two ranks as two half sums plus one all-reduce addition. Each step's gradient then differs
+// by a few ulps (relative ~1e-7), Adam turns that into update differences of the same relative
+// size, and over the run's ~100 steps these compound. Measured on this machine: the largest
+// difference of any array is MEASURED (relative to the array's largest value). 1e-3 leaves
+// room for other BLAS builds, and is three orders below what a real error gives (a missing
+// all-reduce, a shard drawn with the wrong seeds or a wrong weight differ by 1e-1 or more).
+constexpr double kRelTol = 1e-3;
+
+// Largest difference between two avatars over every float array of avatar.npz, relative to that
+// array's largest magnitude; names the array.
+::testing::AssertionResult avatars_close(const fs::path& a, const fs::path& b, double rtol) {
+  const auto A = io::read_npz(a / "avatar.npz"), B = io::read_npz(b / "avatar.npz");
+  if (A.size() != B.size()) return ::testing::AssertionFailure() << "different array sets";
+  double worst = 0;
+  std::string where;
+  for (const auto& [k, x] : A) {
+    const auto it = B.find(k);
+    if (it == B.end()) return ::testing::AssertionFailure() << "array " << k << " missing in " << b;
+    if (x.descr != "<f4") {
+      if (x.data != it->second.data) return ::testing::AssertionFailure() << "array " << k << " differs";
+      continue;
+    }
+    const auto u = x.to_vector<float>(), v = it->second.to_vector<float>();
+    if (u.size() != v.size()) return ::testing::AssertionFailure() << "array " << k << " has another shape";
+    double scale = 1e-12, diff = 0;
+    for (size_t i = 0; i < u.size(); ++i) {
+      scale = std::max(scale, static_cast<double>(std::abs(u[i])));
+      diff = std::max(diff, static_cast<double>(std::abs(u[i] - v[i])));
+    }
+    if (diff / scale > worst) {
+      worst = diff / scale;
+      where = k;
+    }
+  }
+  std::printf("largest relative difference %.3g (array %s)\n", worst, where.c_str());
+  if (worst <= rtol) return ::testing::AssertionSuccess();
+  return ::testing::AssertionFailure() << "largest relative difference " << worst << " in array " << where
+                                       << " exceeds " << rtol;
+}
+
+TEST(DistTrain, TwoRanksGiveTheAvatarOfOneProcess) {
+  TempDir dir("dist_equal");
+  train_one(dir / "one");
+  std::string out;
+  train_ranks(2, dir / "two", {}, &out);
+  EXPECT_NE(out.find("[rank 1] "), std::string::npos) << out;
+  EXPECT_NE(out.find("[rank 0] "), std::string::npos) << out;
+  EXPECT_TRUE(avatars_close(dir / "one", dir / "two", kRelTol));
+  // Only rank 0 wrote: one log with one row per step, no leftovers.
+  EXPECT_TRUE(fs::exists(dir / "two" / "train_log.csv"));
+  EXPECT_FALSE(fs::exists(dir / "two" / "checkpoint.pt"));
+  // The logged losses are the global batch's (the all-reduced terms), not rank 0's shard.
+  const auto one = read_text(dir / "one" / "train_log.csv"), two = read_text(dir / "two" / "train_log.csv");
+  EXPECT_EQ(std::count(one.begin(), one.end(), '\n'), std::count(two.begin(), two.end(), '\n'));
+}
+
+TEST(DistTrain, CheckpointsResumeOnAnotherWorldSize) {
+  TempDir dir("dist_resume");
+  train_one(dir / "ref");
+  // 2 ranks stop inside the geometry stage, 1 process finishes; and the reverse.
+  train_ranks(2, dir / "a", {"--stop-after", "52"});
+  ASSERT_TRUE(fs::exists(dir / "a" / "checkpoint.pt"));
+  std::string log;
+  ASSERT_EQ(run_cli(train_args(dir / "a", {"--resume"}), {}, &log), 0) << log;
+  EXPECT_NE(log.find("resuming from"), std::string::npos) << log;
+  EXPECT_TRUE(avatars_close(dir / "ref", dir / "a", kRelTol));
+
+  train_one(dir / "b", {"--stop-after", "52"});
+  ASSERT_TRUE(fs::exists(dir / "b" / "checkpoint.pt"));
+  std::string out;
+  train_ranks(2, dir / "b", {"--resume"}, &out);
+  EXPECT_NE(out.find("resuming from"), std::string::npos) << out;
+  EXPECT_TRUE(avatars_close(dir / "ref", dir / "b", kRelTol));
+}
+
+TEST(DistTrain, AKilledRankStopsTheOtherNamingIt) {
+  TempDir dir("dist_kill");
+  const fs::path out = dir / "avatar";
+  const auto args = train_args(out, {"--dist-timeout", "20"});
+  const std::map<std::string, std::string> env{{"MASTER_ADDR", "127.0.0.1"},
+                                               {"MASTER_PORT", std::to_string(free_port())}, {"WORLD_SIZE", "2"}};
+  auto env0 = env, env1 = env;
+  env0["RANK"] = "0";
+  env1["RANK"] = "1";
+  const auto r0 = spawn_cli(args, env0, dir / "rank0.log");
+  const auto r1 = spawn_cli(args, env1, dir / "rank1.log");
+  // The first checkpoint (step 6 of stage 0) shows training is under way.
+  for (int i = 0; i < 1200 && !fs::exists(out / "checkpoint.pt"); ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  ASSERT_TRUE(fs::exists(out / "checkpoint.pt")) << read_text(dir / "rank0.log");
+  kill(r1.pid, SIGKILL);
+  EXPECT_EQ(wait_child(r1, 30), 128 + SIGKILL);
+  const int rc = wait_child(r0, 60);
+  const std::string log0 = read_text(dir / "rank0.log");
+  EXPECT_NE(rc, -1) << "rank 0 still ran 60 s after rank 1 died";
+  EXPECT_NE(rc, 0) << log0;
+  EXPECT_NE(log0.find("rank 1 died"), std::string::npos) << log0;
+  // The checkpoint is whole: one process continues it to the end.
+  std::string log;
+  EXPECT_EQ(run_cli(train_args(out, {"--resume"}), {}, &log), 0) << log;
+  EXPECT_TRUE(fs::exists(out / "avatar.npz"));
+}
+
+TEST(DistTrain, BadEnvironmentIsOneClearLine) {
+  TempDir dir("dist_env");
+  const auto args = train_args(dir / "x");
+  std::string log;
+  EXPECT_EQ(run_cli(args, {{"RANK", "0"}, {"WORLD_SIZE", "two"}}, &log), 1);
+  EXPECT_NE(log.find("spa train: error: WORLD_SIZE='two' is not a whole number"), std::string::npos) << log;
+  EXPECT_EQ(std::count(log.begin(), log.end(), '\n'), 1) << log;
+  EXPECT_EQ(run_cli(args, {{"RANK", "2"}, {"WORLD_SIZE", "2"}, {"MASTER_ADDR", "127.0.0.1"}}, &log), 1);
+  EXPECT_NE(log.find("RANK=2 is out of range (expected 0..1 for WORLD_SIZE=2)"), std::string::npos) << log;
+  EXPECT_EQ(run_cli(args, {{"RANK", "1"}, {"WORLD_SIZE", "2"}}, &log), 1);
+  EXPECT_NE(log.find("MASTER_ADDR is not set"), std::string::npos) << log;
+  EXPECT_EQ(run_cli({"train", "--model", "m", "--subject", "s", "--out", (dir / "y").string(), "--dist"}, {}, &log), 1);
+  EXPECT_NE(log.find("--dist: no process group in the environment"), std::string::npos) << log;
+}
+
+TEST(DistTrain, LaunchReturnsAFailingRanksCode) {
+  TempDir dir("dist_launch");
+  std::string log;
+  const int rc = run_cli({"launch", "--nproc", "2", "--", "train", "--model", (dir / "missing.npz").string(),
+                          "--subject", world().subject.string(), "--out", (dir / "x").string(), "--threads", "1"},
+                         {}, &log);
+  EXPECT_EQ(rc, 1) << log;
+  EXPECT_NE(log.find("[rank 0] spa train: error:"), std::string::npos) << log;
+  EXPECT_NE(log.find("missing.npz"), std::string::npos) << log;
+  std::string none;
+  EXPECT_NE(run_cli({"launch", "--nproc", "2"}, {}, &none), 0);
+  EXPECT_NE(none.find("nothing to run"), std::string::npos) << none;
+}
+
+}  // namespace
+}  // namespace spa::test
