@@ -4,6 +4,8 @@
 #include <malloc.h>
 #include <torch/optim/adam.h>
 
+#include <torch/optim.h>
+
 #include <CLI/CLI.hpp>
 #include <cstdio>
 #include <random>
