@@ -19,7 +19,9 @@ option(SPA_PYTHON "Build the Python module spa (python/; off when pybind11-dev o
 find_package(Torch REQUIRED)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(nanoflann REQUIRED)
-find_package(ZLIB REQUIRED)
+find_package(ZLIB REQUIRED)        # npz writing (streaming deflate)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(SPA_LIBDEFLATE REQUIRED IMPORTED_TARGET libdeflate)  # npz reading: inflate, CRC-32
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(fmt REQUIRED)

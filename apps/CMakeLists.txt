@@ -13,6 +13,7 @@ add_library(spa_cli STATIC
   cli/verb_bench.cpp
   cli/verb_compose.cpp
   cli/verb_demo.cpp
+  cli/demo_report.cpp
   cli/verb_eval.cpp
   cli/verb_launch.cpp
   cli/verb_make_body_model.cpp
@@ -50,7 +51,7 @@ include(${PROJECT_SOURCE_DIR}/src/body/torch_free_sources.cmake)
 add_library(spa_front_io STATIC ${SPA_TORCH_FREE_IO_SOURCES} ${SPA_TORCH_FREE_BODY_SOURCES})
 target_include_directories(spa_front_io PUBLIC ${SPA_TORCH_FREE_IO_INCLUDES})
 target_compile_definitions(spa_front_io PUBLIC SPA_VERSION="${PROJECT_VERSION}" SPA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-target_link_libraries(spa_front_io PUBLIC Eigen3::Eigen ZLIB::ZLIB fmt::fmt spdlog::spdlog nlohmann_json::nlohmann_json)
+target_link_libraries(spa_front_io PUBLIC Eigen3::Eigen ZLIB::ZLIB PkgConfig::SPA_LIBDEFLATE fmt::fmt spdlog::spdlog nlohmann_json::nlohmann_json)
 add_executable(spa front.cpp front_verbs.cpp params_precheck.cpp ${SPA_HELP_INC})
 target_link_libraries(spa PRIVATE spa_front_io)
 target_include_directories(spa PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)

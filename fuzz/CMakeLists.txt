@@ -29,7 +29,7 @@ include(${SPA_ROOT}/src/io/torch_free_sources.cmake)
 add_library(spa_io_fuzz STATIC ${SPA_TORCH_FREE_IO_SOURCES})
 target_include_directories(spa_io_fuzz PUBLIC ${SPA_TORCH_FREE_IO_INCLUDES})
 target_compile_options(spa_io_fuzz PUBLIC ${SPA_FUZZ_FLAGS})
-target_link_libraries(spa_io_fuzz PUBLIC Eigen3::Eigen ZLIB::ZLIB fmt::fmt spdlog::spdlog)
+target_link_libraries(spa_io_fuzz PUBLIC Eigen3::Eigen ZLIB::ZLIB PkgConfig::SPA_LIBDEFLATE fmt::fmt spdlog::spdlog)
 target_link_options(spa_io_fuzz PUBLIC -fsanitize=address,undefined)
 
 foreach(t npy npz pickle ply obj image)

@@ -46,7 +46,7 @@ FloatArray float_array(const py::handle& obj, const std::string& what, bool fini
     throw py::value_error(fmt::format("{}: dtype {} is not a real number type (expected float32 or float64)", what,
                                       dtype_name(a)));
   auto f = FloatArray::ensure(a);  // converts only when the dtype or layout differ
-  if (!f) throw py::error_already_set();
+  if (!f) throw py::value_error(fmt::format("{}: cannot convert dtype {} to float32", what, dtype_name(a)));
   if (finite) {
     const float* p = f.data();
     for (py::ssize_t i = 0; i < f.size(); ++i)
@@ -56,13 +56,13 @@ FloatArray float_array(const py::handle& obj, const std::string& what, bool fini
   return f;
 }
 
-py::array_t<int64_t, py::array::c_style> int_array(const py::handle& obj, const std::string& what) {
+IntArray int_array(const py::handle& obj, const std::string& what) {
   const py::array a = as_array(obj, what);
   const char kind = a.dtype().kind();
   if (kind != 'i' && kind != 'u')
     throw py::value_error(fmt::format("{}: dtype {} is not an integer type", what, dtype_name(a)));
-  auto i = py::array_t<int64_t, py::array::c_style>::ensure(a);
-  if (!i) throw py::error_already_set();
+  auto i = IntArray::ensure(a);
+  if (!i) throw py::value_error(fmt::format("{}: cannot convert dtype {} to int64", what, dtype_name(a)));
   return i;
 }
 

@@ -19,7 +19,10 @@
 namespace spa::python {
 
 namespace py = pybind11;
-using FloatArray = py::array_t<float, py::array::c_style>;
+// forcecast: float64 (numpy's default) and integer inputs convert to float32, as torch.as_tensor
+// with dtype=float32 would; without it numpy refuses the narrowing and ensure() returns null.
+using FloatArray = py::array_t<float, py::array::c_style | py::array::forcecast>;
+using IntArray = py::array_t<int64_t, py::array::c_style | py::array::forcecast>;
 
 // Raised as FileNotFoundError (errno ENOENT, filename set) by the translator of errors.cpp.
 struct FileNotFound : std::runtime_error {
@@ -34,7 +37,7 @@ std::string shape_str(const py::array& a);
 // and for NaN / inf when `finite`.
 FloatArray float_array(const py::handle& obj, const std::string& what, bool finite = true);
 // Integer array_like as int64 (ValueError for other dtypes).
-py::array_t<int64_t, py::array::c_style> int_array(const py::handle& obj, const std::string& what);
+IntArray int_array(const py::handle& obj, const std::string& what);
 
 // Copies (float32 tensors become float32 arrays, integral ones int64).
 torch::Tensor to_tensor(const FloatArray& a);

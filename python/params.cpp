@@ -6,6 +6,7 @@
 #include "bindings.h"
 #include "body_model.h"
 #include "convert.h"
+#include "spa/body/param_arrays.h"
 #include "spa/body/params_io.h"
 
 namespace spa::python {
@@ -21,12 +22,22 @@ py::dict load_params(const py::object& path_obj, const py::object& model_obj) {
       py::gil_scoped_release release;
       p = body::load_params(path, model.model);
     }
+    // Widened to the model's widths with zeros (what the forward pass uses), so the dict's
+    // shapes are the model's whatever the file held.
+    const auto widen = [](const torch::Tensor& t, int64_t n) {
+      return t.size(1) >= n ? t : torch::cat({t, torch::zeros({t.size(0), n - t.size(1)}, t.options())}, 1);
+    };
+    p.betas = widen(p.betas, model.model.num_betas());
+    p.expression = widen(p.expression, model.model.num_expression());
     return params_to_py(p);
   }
   body::ParamArrays arrays;
   {
     py::gil_scoped_release release;
     arrays = body::read_param_arrays(path);
+    // The same checks as with a model (shapes, frames, NaN / inf), with SMPL-X's largest widths
+    // (300 shape, 100 expression components) for the keys whose width is the model's.
+    body::check_param_arrays(arrays, path.string(), 300, 100);
   }
   py::dict d;
   for (const auto& [key, a] : arrays) {

@@ -9,7 +9,7 @@ packages=(
   libtorch-dev libopenblas0-openmp          # LibTorch; OpenBLAS-OpenMP is 50x faster than reference BLAS
   libgloo-dev                               # headers of c10d's ProcessGroupGloo (spa train --dist)
   libeigen3-dev libnanoflann-dev            # linear algebra, KD-trees
-  zlib1g-dev libstb-dev                     # npz (DEFLATE), PNG/JPEG
+  zlib1g-dev libdeflate-dev libstb-dev      # npz (writing: zlib; reading: libdeflate), PNG/JPEG
   libcli11-dev nlohmann-json3-dev libspdlog-dev libfmt-dev
   libopen3d-dev                             # screened Poisson reference mesher
   libfftw3-dev                              # FFTs of the spectral Poisson mesher (mesh area)

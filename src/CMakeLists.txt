@@ -10,7 +10,7 @@ target_compile_definitions(spa_core PUBLIC _GLIBCXX_USE_CXX11_ABI=1)
 target_compile_options(spa_core PRIVATE -Wall -Wextra -Wno-unused-parameter)
 # No Open3D here: it is a plugin loaded on demand (src/plugins, spa/mesh/open3d_plugin.h).
 target_link_libraries(spa_core PUBLIC
-  ${TORCH_LIBRARIES} Eigen3::Eigen nanoflann::nanoflann ZLIB::ZLIB CLI11::CLI11
+  ${TORCH_LIBRARIES} Eigen3::Eigen nanoflann::nanoflann ZLIB::ZLIB PkgConfig::SPA_LIBDEFLATE CLI11::CLI11
   nlohmann_json::nlohmann_json fmt::fmt spdlog::spdlog embree
   ${LEMON_LIBRARIES} TinyGLTF::TinyGLTF Threads::Threads OpenMP::OpenMP_CXX ${CMAKE_DL_LIBS})
 if(SPA_USE_PCH)

@@ -6,6 +6,7 @@
 #include <cstdio>
 
 #include "spa/core/log.h"
+#include "spa/dist/process_group.h"
 #include "spa/core/runtime.h"
 
 namespace spa::cli {
@@ -36,5 +37,27 @@ std::optional<int> parse_args(CLI::App& app, const std::vector<std::string>& arg
   return std::nullopt;
 }
 
+
+void add_dist_options(CLI::App& app, DistOptions& options) {
+  app.add_flag("--dist", options.dist,
+               "join a data-parallel group from RANK, WORLD_SIZE, MASTER_ADDR, MASTER_PORT (torchrun's names; RANK + "
+               "WORLD_SIZE alone also join) or from Slurm's SLURM_PROCID / SLURM_NTASKS");
+  app.add_option("--dist-timeout", options.timeout_s,
+                 "seconds a rank waits for the others in any collective before stopping with an error naming the "
+                 "missing rank")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+}
+
+std::shared_ptr<dist::ProcessGroup> join_dist_group(const DistOptions& options, const CommonOptions& common) {
+  const auto env = dist::read_dist_env(dist::process_env(), options.dist);
+  if (!env) return nullptr;
+  auto group = dist::ProcessGroup::join(*env, std::chrono::milliseconds(static_cast<int64_t>(options.timeout_s * 1000)));
+  log::info("rank {} of {} ({} variables, master {}:{})", group->rank(), group->size(), env->source,
+            env->master_addr.empty() ? "-" : env->master_addr, env->master_port);
+  // One voice: the other ranks print warnings and errors only (launch prefixes their lines).
+  if (!group->lead() && !common.verbose) log::set_level(log::Level::Quiet);
+  return group;
+}
 
 }  // namespace spa::cli

@@ -7,6 +7,7 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <cstdlib>
 #include <cstring>
 #include <fstream>
 #include <map>
@@ -58,6 +59,11 @@ void reply(int fd, int code, const std::string& reason, const std::string& type,
 }
 
 }  // namespace
+
+std::filesystem::path default_web_dir() {
+  if (const char* env = std::getenv("SPA_WEB_DIR")) return env;
+  return std::filesystem::path(SPA_SOURCE_DIR) / "web" / "dist";
+}
 
 StaticServer::StaticServer(std::filesystem::path root, std::vector<std::filesystem::path> files, int port)
     : root_(std::move(root)), files_(std::move(files)) {

@@ -9,6 +9,9 @@
 
 namespace spa::cli {
 
+// The built viewer: $SPA_WEB_DIR, else web/dist of the source tree (scripts/setup.sh --web builds it).
+std::filesystem::path default_web_dir();
+
 class StaticServer {
  public:
   // Binds 127.0.0.1:port (0: a free port); throws spa::Error naming the port on failure.

@@ -6,6 +6,7 @@
 #include "spa/cli/verbs.h"
 #include "spa/core/error.h"
 #include "spa/core/log.h"
+#include "spa/dist/process_group.h"
 #include "spa/pipeline/animate.h"
 #include "spa/pipeline/export_avatar.h"
 #include "spa/pipeline/fixed_topology.h"
@@ -22,6 +23,7 @@ int verb_animate(const Args& args) {
   int depth = 9, resolution = 0, keyframes = 1;
   bool points = false, render = false;
   CommonOptions common;
+  DistOptions dist_options;
   app.add_option("--avatar", avatar_dir, "Avatar folder (spa train or spa compose output)")->required();
   app.add_option("--motion", motion, "Motion source: take folder, AMASS .npz or params file");
   app.add_option("--out", out, "Output folder")->required();
@@ -41,9 +43,14 @@ int verb_animate(const Args& args) {
   app.add_option("--topology", topology,
                  "remesh: a new surface per frame; fixed: the rest mesh moved per frame (what glb-baked holds)")
       ->capture_default_str();
+  add_dist_options(app, dist_options);
   add_common_options(app, common);
   if (auto rc = parse_args(app, args)) return *rc;
   apply_common_options(common);
+  // Several processes (issue #17): each writes a contiguous block of the frames; rank 0 writes
+  // the exported files and, once every rank is done, the contact sheet, animate.json and DONE.
+  const auto group = join_dist_group(dist_options, common);
+  const bool lead = !group || group->lead(), sharded = group && group->size() > 1;
 
   SPA_CHECK(export_format.empty() || export_format == "glb" || export_format == "glb-baked",
             "--export: unknown format '{}'; valid: glb, glb-baked", export_format);
@@ -55,6 +62,7 @@ int verb_animate(const Args& args) {
   const auto model = avatar.load_body_model(model_path);
   ensure_writable_dir(out);
   if (motion.empty()) {
+    if (!lead) return 0;
     pipeline::export_avatar_glb(avatar, model, out / "avatar.glb", {});
     log::info("wrote {} (no motion: the rig without a clip)", (out / "avatar.glb").string());
     return 0;
@@ -65,13 +73,13 @@ int verb_animate(const Args& args) {
   eo.mesher.name = mesher;
   eo.mesher.depth = depth;
   eo.mesher.resolution = resolution;
-  if (export_format == "glb") {
+  if (export_format == "glb" && lead) {
     pipeline::export_avatar_glb(avatar, model, out / "avatar.glb", eo, motion_frames, fps);
     log::info("wrote {} ({} frames at {} fps)", (out / "avatar.glb").string(), motion_frames.size(), fps);
   }
   std::optional<pipeline::FixedTopology> fixed;
   if (export_format == "glb-baked" || topology == "fixed") fixed = pipeline::fixed_topology(avatar, model, eo);
-  if (export_format == "glb-baked") {
+  if (export_format == "glb-baked" && lead) {
     const auto r = pipeline::export_baked_glb(avatar, model, *fixed, motion_frames, fps, keyframes, out / "avatar_baked.glb");
     log::info("wrote {}: {} bytes, {} vertices, positions {}", (out / "avatar_baked.glb").string(), r.bytes,
               fixed->mesh.num_vertices(), r.quantised ? fmt::format("int16 (step {:.2g} m)", r.step) : "float");
@@ -87,7 +95,14 @@ int verb_animate(const Args& args) {
   opts.write_points = points;
   opts.render = render;
   opts.verbose = common.verbose;
-  const auto report = pipeline::animate(avatar, model, motion_frames, out, opts);
+  if (sharded) opts.shard = group->rank(), opts.shards = group->size();
+  auto report = pipeline::animate(avatar, model, motion_frames, out, opts);
+  if (sharded) {
+    group->barrier("animate: every rank's frames written");
+    if (!lead) return 0;
+    report.frames = static_cast<int64_t>(motion_frames.size());
+    pipeline::finish_animation(motion_frames, out, opts, report);
+  }
   log::info("animate: {} frames in {:.1f}s ({:.2f} frames/s) -> {}", report.frames, report.seconds,
             report.frames / std::max(report.seconds, 1e-9), out.string());
   return 0;

@@ -1,6 +1,7 @@
 // `spa demo`: the main job on the embedded synthetic default, through the same verbs a user runs,
 // so that it exercises exactly the user-facing code: body model -> two clothed subjects -> trained
-// avatars -> animation of a test take, virtual try-on, renders, evaluation -> one-page report.
+// avatars -> animation of a test take, virtual try-on, renders, evaluation -> one-page report
+// (report.md, and report.html with the web viewer embedded: demo_report.h).
 // Every step is skipped when its output exists (a rerun resumes), unless --fresh.
 #include <chrono>
 #include <cstdio>
@@ -12,6 +13,8 @@
 #include "spa/core/fs.h"
 #include "spa/core/log.h"
 #include "spa/core/progress.h"
+#include "demo_report.h"
+#include "static_server.h"
 
 namespace spa::cli {
 namespace {
@@ -28,11 +31,6 @@ std::string join(const std::vector<std::string>& v) {
   return s;
 }
 
-std::string read_or(const fs::path& p, const std::string& fallback) {
-  std::error_code ec;
-  return fs::exists(p, ec) ? read_file_text(p) : fallback;
-}
-
 double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
@@ -41,7 +39,7 @@ double seconds_since(std::chrono::steady_clock::time_point t0) {
 
 int verb_demo(const Args& args) {
   CLI::App app{"The main job on the synthetic default: body model -> two clothed subjects -> trained avatars -> "
-               "animation, virtual try-on, renders, evaluation -> report.md",
+               "animation, virtual try-on, renders, evaluation -> report.md, report.html (spa view it)",
                "spa demo"};
   fs::path out = "demo_out";
   std::string preset = "demo";
@@ -98,7 +96,7 @@ int verb_demo(const Args& args) {
         "--mode", "points", "--out", av_tryon}},
       {"animate the composed avatar", anim_tryon + "/DONE",
        with_common({"animate", "--avatar", av_tryon, "--motion", alice + "/test/Take1", "--out", anim_tryon,
-                    "--frames", "0:6", "--render"})},
+                    "--frames", "0:6", "--render", "--export", "glb"})},
       {"evaluate alice on the test split", o + "/eval/alice/metrics.md",
        with_common({"eval", "--avatar", av_alice, "--subject", alice, "--split", "test", "--out", o + "/eval/alice"})},
   };
@@ -125,26 +123,10 @@ int verb_demo(const Args& args) {
   }
 
   // One page, relative links, so the folder can be moved or attached as is.
-  std::string report = "# spa demo report\n\n";
-  report += "Produced by `spa demo --out " + o + " --preset " + preset +
-            "`: the synthetic SMPL-X-format body model, two synthetic clothed subjects in the X-Humans layout, "
-            "an avatar trained on each, animated with poses of a test take it never saw, a virtual try-on, and "
-            "the evaluation against the test scans.\n\n";
-  report += "## The subject (first training scan)\n\n![subject](renders/subject.png)\n\n";
-  report += "## The avatar's points by semantic part\n\n![parts](renders/avatar_labels.png)\n\n";
-  report += "## Animation of a test take (meshed by the spectral Poisson mesher)\n\n"
-            "![animation](animation/alice/contact_sheet.png)\n\n"
-            "Prediction beside the test scan of the same frame:\n\n![compare](renders/compare.png)\n\n"
-            "Rigged glTF of the avatar with this take as its animation clip: `animation/alice/avatar.glb` "
-            "(plays in any glTF viewer; `spa view animation/alice/avatar.glb` opens spa's).\n\n";
-  report += "## Virtual try-on: alice wearing bob's clothes (body, arms, legs from bob)\n\n"
-            "![try-on](animation/alice_wearing_bob/contact_sheet.png)\n\n";
-  report += "## Training (alice)\n\n![loss](avatars/alice/loss_curve.png)\n\n";
-  report += "## Evaluation on the test split (alice)\n\n" + read_or(out / "eval/alice/metrics.md", "(no metrics)\n") +
-            "\n";
-  write_text_atomic(out / "report.md", report);
-  log::info("demo finished in {}; report: {}", format_duration(seconds_since(start)),
-            fs::absolute(out / "report.md").string());
+  const int viewers = write_demo_report(out, "spa demo --out " + o + " --preset " + preset, default_web_dir());
+  log::info("demo finished in {}; report: {} and {} ({} embedded viewers: spa view {})",
+            format_duration(seconds_since(start)), fs::absolute(out / "report.md").string(),
+            fs::absolute(out / "report.html").string(), viewers, (out / "report.html").string());
   std::printf("%s\n", fs::absolute(out / "report.md").string().c_str());
   return 0;
 }

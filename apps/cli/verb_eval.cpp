@@ -5,6 +5,7 @@
 #include "spa/cli/verbs.h"
 #include "spa/core/error.h"
 #include "spa/core/log.h"
+#include "spa/dist/process_group.h"
 #include "spa/pipeline/evaluate.h"
 
 namespace spa::cli {
@@ -19,6 +20,7 @@ int verb_eval(const Args& args) {
   uint64_t seed = 0;
   bool no_baselines = false;
   CommonOptions common;
+  DistOptions dist_options;
   app.add_option("--avatar", avatar_dir, "Avatar folder")->required();
   app.add_option("--subject", subject_dir, "X-Humans-layout subject folder")->required();
   app.add_option("--out", out, "Output folder (per_frame.csv, metrics.md, metrics.json)")->required();
@@ -31,9 +33,13 @@ int verb_eval(const Args& args) {
   app.add_option("--iou-grid", iou_grid, "Cells per axis of the volumetric IoU grid")->capture_default_str();
   app.add_option("--seed", seed, "Sampling seed")->capture_default_str();
   app.add_flag("--no-baselines", no_baselines, "Skip the SMPL-X and scan-points reference rows");
+  add_dist_options(app, dist_options);
   add_common_options(app, common);
   if (auto rc = parse_args(app, args)) return *rc;
   apply_common_options(common);
+  // Several processes (issue #17): each evaluates a contiguous block of the frames; rank 0
+  // gathers the rows in rank order (the rows of one process) and writes the outputs.
+  const auto group = join_dist_group(dist_options, common);
 
   const auto avatar = pipeline::load_avatar_any(avatar_dir);
   const auto model = avatar.load_body_model(model_path);
@@ -47,7 +53,22 @@ int verb_eval(const Args& args) {
   opts.metrics.iou_grid = iou_grid;
   opts.metrics.seed = seed;
   opts.baselines = !no_baselines;
-  const auto report = pipeline::evaluate_avatar(avatar, model, subject, opts);
+  if (group) opts.shard = group->rank(), opts.shards = group->size();
+  auto report = pipeline::evaluate_avatar(avatar, model, subject, opts);
+  if (group && group->size() > 1) {
+    const std::string mine = pipeline::eval_report_json(report)["rows"].dump();
+    std::vector<pipeline::EvalRow> rows;
+    for (int r = 0; r < group->size(); ++r) {
+      std::string bytes = group->rank() == r ? mine : std::string();
+      group->broadcast_bytes(bytes, r, fmt::format("eval rows of rank {}", r));
+      if (!group->lead()) continue;
+      auto part = pipeline::eval_rows_from_json(Json::parse(bytes), fmt::format("eval rows of rank {}", r));
+      rows.insert(rows.end(), part.begin(), part.end());
+    }
+    if (!group->lead()) return 0;
+    report.rows = std::move(rows);
+    report.markdown = pipeline::mean_table_markdown(report.rows, report.train_seconds);
+  }
   pipeline::write_eval_report(report, out);
   if (!common.quiet) std::fputs(report.markdown.c_str(), stdout);
   return 0;

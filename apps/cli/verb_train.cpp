@@ -20,8 +20,8 @@ int verb_train(const Args& args) {
                "avatar.npz, train_config.json, train_log.csv, loss_curve.png.",
                "spa train"};
   std::string model_path, subject, out, preset, config_path;
-  bool resume = false, eval_test = false, dist_flag = false;
-  double dist_timeout = static_cast<double>(dist::kDefaultTimeout.count());
+  bool resume = false, eval_test = false;
+  DistOptions dist_options;
   int64_t seed = -1, stop_after = -1;
   int eval_frames = 0;
   CommonOptions common;
@@ -36,24 +36,13 @@ int verb_train(const Args& args) {
   app.add_option("--stop-after", stop_after, "stop after this many steps in total, as if interrupted (testing)");
   app.add_flag("--eval-test", eval_test, "afterwards, report point CD / NC on the test split (and of the body alone)");
   app.add_option("--eval-frames", eval_frames, "with --eval-test: at most this many test frames (0 = all)");
-  app.add_flag("--dist", dist_flag, "join a data-parallel group from RANK, WORLD_SIZE, MASTER_ADDR, MASTER_PORT "
-               "(torchrun's names; RANK + WORLD_SIZE alone also join) or from Slurm's SLURM_PROCID / SLURM_NTASKS");
-  app.add_option("--dist-timeout", dist_timeout, "seconds a rank waits for the others in any collective before "
-                 "stopping with an error naming the missing rank (default 300)")
-      ->check(CLI::PositiveNumber);
+  add_dist_options(app, dist_options);
   add_common_options(app, common);
   if (auto rc = parse_args(app, args)) return *rc;
   apply_common_options(common);
 
   // The group first: a bad RANK / WORLD_SIZE is reported before the model and scans are read.
-  std::shared_ptr<dist::ProcessGroup> group;
-  if (const auto env = dist::read_dist_env(dist::process_env(), dist_flag)) {
-    group = dist::ProcessGroup::join(*env, std::chrono::milliseconds(static_cast<int64_t>(dist_timeout * 1000)));
-    log::info("rank {} of {} ({} variables, master {}:{})", group->rank(), group->size(), env->source,
-              env->master_addr.empty() ? "-" : env->master_addr, env->master_port);
-    // One voice: the other ranks print warnings and errors only (launch prefixes their lines).
-    if (!group->lead() && !common.verbose) log::set_level(log::Level::Quiet);
-  }
+  const auto group = join_dist_group(dist_options, common);
   const bool lead = !group || group->lead();
 
   const Json config = config_path.empty() ? Json::object() : read_json_file(config_path);

@@ -21,7 +21,7 @@ torch::Tensor take_tensor(io::NpyArray&& a) {
   if (it == kNative.end() || (a.fortran_order && a.shape.size() > 1) ||
       a.data.size() != static_cast<size_t>(a.numel()) * a.item_size() || a.data.empty())
     return io::npy_to_tensor(a);
-  auto* bytes = new std::vector<uint8_t>(std::move(a.data));  // freed with the tensor's storage
+  auto* bytes = new io::ByteBuffer(std::move(a.data));  // freed with the tensor's storage
   return torch::from_blob(
       bytes->data(), a.shape, [bytes](void*) { delete bytes; }, torch::TensorOptions().dtype(it->second));
 }

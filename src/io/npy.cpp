@@ -489,7 +489,7 @@ NpyArray parse_npy(const uint8_t* bytes, size_t size, const std::string& name) {
   return a;
 }
 
-NpyArray parse_npy_owned(std::vector<uint8_t>&& bytes, const std::string& name) {
+NpyArray parse_npy_owned(ByteBuffer&& bytes, const std::string& name) {
   size_t offset = 0;
   NpyArray a = parse_npy_checked(bytes.data(), bytes.size(), name, &offset);
   bytes.erase(bytes.begin(), bytes.begin() + static_cast<std::ptrdiff_t>(offset));  // in place

@@ -34,6 +34,6 @@ void check_npy_shape(const std::vector<int64_t>& shape, size_t item_size, const 
 
 // parse_npy, taking over `bytes`: the header is cut off in place and the buffer becomes the
 // array's data, so a large member is not copied (npz.cpp; issue #23).
-NpyArray parse_npy_owned(std::vector<uint8_t>&& bytes, const std::string& name);
+NpyArray parse_npy_owned(ByteBuffer&& bytes, const std::string& name);
 
 }  // namespace spa::io

@@ -1,5 +1,6 @@
 #include "spa/io/npz.h"
 
+#include <libdeflate.h>
 #include <zlib.h>
 
 #include <algorithm>
@@ -7,6 +8,7 @@
 #include <cstring>
 #include <exception>
 #include <limits>
+#include <memory>
 #include <set>
 #include <thread>
 
@@ -44,48 +46,25 @@ void wr64(std::vector<uint8_t>& o, uint64_t v) {
   wr32(o, v >> 32);
 }
 
-uint32_t crc32_of(const uint8_t* data, size_t n) {
-  uLong crc = crc32(0L, Z_NULL, 0);
-  while (n > 0) {
-    const uInt chunk = static_cast<uInt>(std::min<size_t>(n, 1u << 30));
-    crc = crc32(crc, data, chunk);
-    data += chunk;
-    n -= chunk;
-  }
-  return static_cast<uint32_t>(crc);
-}
+// Reading uses libdeflate (inflate and CRC-32 about 2-3x zlib's speed on body-model members:
+// BENCHMARKS "Start-up"); writing keeps zlib's streaming deflate.
+uint32_t crc32_of(const uint8_t* data, size_t n) { return libdeflate_crc32(0, data, n); }
 
-std::vector<uint8_t> inflate_raw(const uint8_t* src, size_t n, uint64_t expected, const std::string& what) {
+ByteBuffer inflate_raw(const uint8_t* src, size_t n, uint64_t expected, const std::string& what) {
   // DEFLATE cannot expand beyond ~1032:1; a larger declared size is a corrupt or hostile header.
   SPA_CHECK(expected <= static_cast<uint64_t>(n) * 1032 + 64,
             "{}: declared uncompressed size {} is impossible for {} compressed bytes (corrupt zip)", what, expected, n);
-  std::vector<uint8_t> out(static_cast<size_t>(expected));
-  z_stream zs{};
-  SPA_CHECK(inflateInit2(&zs, -MAX_WBITS) == Z_OK, "{}: zlib inflateInit2 failed", what);
-  size_t in_left = n, out_left = out.size();
-  zs.next_in = const_cast<Bytef*>(src);
-  zs.next_out = out.data();
-  int rc = Z_OK;
-  while (true) {
-    const uInt in_chunk = static_cast<uInt>(std::min<size_t>(in_left, 1u << 30));
-    const uInt out_chunk = static_cast<uInt>(std::min<size_t>(out_left, 1u << 30));
-    zs.avail_in = in_chunk;
-    zs.avail_out = out_chunk;
-    rc = inflate(&zs, Z_NO_FLUSH);
-    in_left -= in_chunk - zs.avail_in;
-    out_left -= out_chunk - zs.avail_out;
-    if (rc == Z_STREAM_END) break;
-    if (rc == Z_BUF_ERROR && (in_left == 0 || out_left == 0)) break;
-    if (rc != Z_OK) break;
-  }
-  const char* msg = zs.msg;
-  inflateEnd(&zs);
-  SPA_CHECK(rc == Z_STREAM_END,
-            "{}: corrupt DEFLATE data ({}; {} of {} bytes inflated, expected the stream to end there)", what,
-            msg ? msg : (out_left == 0 ? "stream longer than the declared size" : "stream truncated"),
-            out.size() - out_left, expected);
-  SPA_CHECK(out_left == 0, "{}: inflated {} bytes, the zip directory declares {}", what, out.size() - out_left,
+  ByteBuffer out(static_cast<size_t>(expected));
+  std::unique_ptr<libdeflate_decompressor, void (*)(libdeflate_decompressor*)> d(libdeflate_alloc_decompressor(),
+                                                                                 libdeflate_free_decompressor);
+  SPA_CHECK(d != nullptr, "{}: out of memory for a DEFLATE decompressor", what);
+  size_t got = 0;
+  const libdeflate_result rc = libdeflate_deflate_decompress(d.get(), src, n, out.data(), out.size(), &got);
+  SPA_CHECK(rc != LIBDEFLATE_INSUFFICIENT_SPACE,
+            "{}: corrupt DEFLATE data (stream longer than the declared size of {} bytes)", what, expected);
+  SPA_CHECK(rc == LIBDEFLATE_SUCCESS, "{}: corrupt DEFLATE data (bad or truncated stream; {} bytes declared)", what,
             expected);
+  SPA_CHECK(got == expected, "{}: inflated {} bytes, the zip directory declares {}", what, got, expected);
   return out;
 }
 
@@ -200,7 +179,7 @@ NpzMap parse_npz(const uint8_t* bytes, size_t size, const std::string& name, std
     Entry e;
     std::string what;
     const uint8_t* src = nullptr;
-    std::vector<uint8_t> raw;
+    ByteBuffer raw;
     std::exception_ptr error;
   };
   std::vector<Member> members;
@@ -292,7 +271,7 @@ NpzMap parse_npz(const uint8_t* bytes, size_t size, const std::string& name, std
     if (m.error) std::rethrow_exception(m.error);
     const Entry& e = m.e;
     const std::string& what = m.what;
-    std::vector<uint8_t> raw = std::move(m.raw);  // becomes the array's data (or is freed here)
+    ByteBuffer raw = std::move(m.raw);  // becomes the array's data (or is freed here)
     const std::string key = member_key(e.name);
     SPA_CHECK(seen.insert(key).second, "{}: duplicate member '{}'", name, e.name);
     if (raw.size() < 6 || std::memcmp(raw.data(), "\x93NUMPY", 6) != 0) {

@@ -26,6 +26,29 @@ std::string file_stem(const std::string& frame_name) {
   return s;
 }
 
+// The contact sheet (from `thumbs`, else the frames' PNGs), animate.json, then DONE.
+void write_animation_end(const std::vector<MotionFrame>& frames, const fs::path& out, const AnimateOptions& options,
+                         const AnimateReport& report, const std::vector<Image>* thumbs) {
+  std::vector<Image> read;
+  if (options.render && !thumbs) {  // every shard wrote its frames' PNGs
+    for (const auto& frame : frames) read.push_back(io::read_image(out / (file_stem(frame.name) + ".png")));
+    thumbs = &read;
+  }
+  if (options.render && !thumbs->empty())
+    io::write_png(out / "contact_sheet.png",
+                  render::contact_sheet(*thumbs, std::min<int>(6, static_cast<int>(thumbs->size()))));
+  Json j;
+  j["frames"] = report.frames;
+  j["seconds"] = report.seconds;
+  j["frames_per_second"] = report.frames / std::max(report.seconds, 1e-9);
+  j["stage_seconds"] = report.stage_seconds;
+  j["mesher"] = options.fixed ? std::string("fixed") : options.mesher.name;
+  j["avatar"] = report.avatar.string();
+  j["shards"] = options.shards;
+  write_json_file(out / "animate.json", j);
+  write_text_atomic(out / "DONE", "");
+}
+
 }  // namespace
 
 MatX3u8 aggregate_vertex_colors(const MatX3f& vertices, const MatX3f& points, const MatX3f& point_colors, int k) {
@@ -85,12 +108,17 @@ AnimateReport animate(const CompositeAvatar& avatar, const body::SmplxModel& mod
   SPA_CHECK(options.format == "ply" || options.format == "obj", "animate: unknown mesh format '{}'; valid: ply, obj",
             options.format);
   ensure_writable_dir(out);
+  SPA_CHECK(options.shards >= 1 && options.shard >= 0 && options.shard < options.shards,
+            "animate: shard {} of {} is out of range", options.shard, options.shards);
   AnimateReport report;
   const auto start = Clock::now();
-  Progress progress("animate", static_cast<int64_t>(frames.size()));
+  const int64_t n = static_cast<int64_t>(frames.size());
+  const int64_t begin = n * options.shard / options.shards, end = n * (options.shard + 1) / options.shards;
+  Progress progress("animate", end - begin);
   std::vector<Image> thumbs;
   std::future<void> pending;  // the previous frame's write + render, overlapping this frame's compute
-  for (const auto& frame : frames) {
+  for (int64_t i = begin; i < end; ++i) {
+    const MotionFrame& frame = frames[static_cast<size_t>(i)];
     PosedComposite posed;
     Mesh mesh = animate_frame(avatar, model, frame.params, options, &report.stage_seconds, &posed);
     if (pending.valid()) pending.get();  // rethrows a write failure of the previous frame
@@ -125,18 +153,8 @@ AnimateReport animate(const CompositeAvatar& avatar, const body::SmplxModel& mod
   if (pending.valid()) pending.get();
   progress.finish();
   report.seconds = since(start);
-  if (options.render && !thumbs.empty())
-    io::write_png(out / "contact_sheet.png", render::contact_sheet(thumbs, std::min<int>(6, static_cast<int>(thumbs.size()))));
-
-  Json j;
-  j["frames"] = report.frames;
-  j["seconds"] = report.seconds;
-  j["frames_per_second"] = report.frames / std::max(report.seconds, 1e-9);
-  j["stage_seconds"] = report.stage_seconds;
-  j["mesher"] = options.fixed ? std::string("fixed") : options.mesher.name;
-  j["avatar"] = avatar.root.string();
-  write_json_file(out / "animate.json", j);
-  write_text_atomic(out / "DONE", "");
+  report.avatar = avatar.root;
+  if (options.shards == 1) write_animation_end(frames, out, options, report, &thumbs);
   if (options.verbose) {
     std::string line;
     for (const auto& [k, v] : report.stage_seconds) line += fmt::format(" {} {:.3f}s/frame", k, v / report.frames);
@@ -179,6 +197,11 @@ Mesh posed_avatar_mesh(const fs::path& avatar_dir, const fs::path& model_path, c
   }
   const AnimateOptions defaults;
   return animate_frame(avatar, model, params, defaults);
+}
+
+void finish_animation(const std::vector<MotionFrame>& frames, const fs::path& out, const AnimateOptions& options,
+                      const AnimateReport& report) {
+  write_animation_end(frames, out, options, report, nullptr);
 }
 
 }  // namespace spa::pipeline

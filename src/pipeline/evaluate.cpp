@@ -34,6 +34,11 @@ EvalReport evaluate_avatar(const CompositeAvatar& avatar, const body::SmplxModel
   const int64_t n = static_cast<int64_t>(refs_all.size());
   const int64_t last = options.range.last < 0 ? n : std::min(options.range.last, n);
   SPA_CHECK(options.range.first < last, "eval: frame range selects nothing ({} frames in the split)", n);
+  SPA_CHECK(options.shards >= 1 && options.shard >= 0 && options.shard < options.shards,
+            "eval: shard {} of {} is out of range", options.shard, options.shards);
+  const int64_t selected = last - options.range.first;
+  const int64_t begin = options.range.first + selected * options.shard / options.shards,
+                end = options.range.first + selected * (options.shard + 1) / options.shards;
 
   EvalReport report;
   report.train_seconds = avatar.components.front().geometry->provenance.train_seconds;
@@ -41,8 +46,8 @@ EvalReport evaluate_avatar(const CompositeAvatar& avatar, const body::SmplxModel
   const auto face = membership(model.num_vertices(), model.face_vertex_ids());
   AnimateOptions ao;
   ao.mesher = options.mesher;
-  Progress progress("eval", last - options.range.first);
-  for (int64_t i = options.range.first; i < last; ++i) {
+  Progress progress("eval", end - begin);
+  for (int64_t i = begin; i < end; ++i) {
     const auto& ref = refs_all[i];
     const std::string name = ref.take + "/" + ref.frame_id;
     const data::ScanFrame frame = data::load_frame(ref, model);
@@ -136,6 +141,30 @@ Json eval_report_json(const EvalReport& report) {
                     {"seconds", r.seconds}, {"iou_cells", m.iou_cells}});
   }
   return Json{{"rows", rows}, {"train_seconds", report.train_seconds}};
+}
+
+std::vector<EvalRow> eval_rows_from_json(const Json& rows, const std::string& what) {
+  SPA_CHECK(rows.is_array(), "{}: 'rows' must be an array", what);
+  std::vector<EvalRow> out;
+  for (const auto& j : rows) {
+    auto get = [&](const char* key) -> const Json& {
+      SPA_CHECK(j.is_object() && j.contains(key), "{}: row {} has no '{}'", what, out.size(), key);
+      return j.at(key);
+    };
+    EvalRow r;
+    r.frame = get("frame").get<std::string>();
+    r.method = get("method").get<std::string>();
+    r.region = get("region").get<std::string>();
+    r.metrics.cd_mm = get("cd_mm").get<double>();
+    r.metrics.cd_max_mm = get("cd_max_mm").get<double>();
+    r.metrics.nc = get("nc").get<double>();
+    r.metrics.iou = get("iou").get<double>();
+    r.metrics.bbox_iou = get("bbox_iou").get<double>();
+    r.metrics.iou_cells = get("iou_cells").get<int64_t>();
+    r.seconds = get("seconds").get<double>();
+    out.push_back(std::move(r));
+  }
+  return out;
 }
 
 void write_eval_report(const EvalReport& report, const fs::path& out) {

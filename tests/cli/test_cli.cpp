@@ -261,3 +261,33 @@ TEST(CliFront, PoseRejectsABadParamsFileBeforeLoadingTheModel) {
   EXPECT_NE(out.find("FRAME"), std::string::npos) << out;
   EXPECT_EQ(out.find("model.npz"), std::string::npos) << "the model should not have been opened: " << out;
 }
+
+#include "../../apps/cli/demo_report.h"
+
+// The demo report's Markdown subset: headings, paragraphs joined, images, pipe tables with a
+// header row and no separator row, `code` and **bold**, HTML special characters escaped.
+TEST(DemoReport, MarkdownSubsetBecomesHtml) {
+  const std::string html = spa::cli::markdown_to_html(
+      "# Title <1>\n\nOne `spa demo` line\nand **two** & more.\n\n![parts](renders/a b.png)\n\n"
+      "| method | CD |\n|---|---|\n| avatar | 1.23 |\n\nAfter.\n");
+  EXPECT_EQ(html,
+            "<h1>Title &lt;1&gt;</h1>\n"
+            "<p>One <code>spa demo</code> line and <b>two</b> &amp; more.</p>\n"
+            "<p><img alt=\"parts\" src=\"renders/a b.png\"></p>\n"
+            "<table>\n<tr><th>method</th><th>CD</th></tr>\n<tr><td>avatar</td><td>1.23</td></tr>\n</table>\n"
+            "<p>After.</p>\n");
+}
+
+// Without a built viewer the report still has both pages, and says how to get the viewer.
+TEST(DemoReport, WithoutAViewerSaysHowToBuildIt) {
+  spa::test::TempDir dir;
+  std::filesystem::create_directories(dir / "animation/alice");
+  spa::write_text_atomic(dir / "animation/alice/avatar.glb", "not read");
+  const spa::test::AllowWarnings warns;  // "the web viewer is not built"
+  EXPECT_EQ(spa::cli::write_demo_report(dir.path(), "spa demo", dir / "no_viewer"), 0);
+  const std::string html = spa::read_file_text(dir / "report.html");
+  EXPECT_NE(html.find("scripts/setup.sh --web"), std::string::npos) << html;
+  EXPECT_EQ(html.find("<iframe"), std::string::npos) << html;
+  EXPECT_NE(spa::read_file_text(dir / "report.md").find("(no metrics)"), std::string::npos);
+  EXPECT_FALSE(std::filesystem::exists(dir / "viewer"));
+}

@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 #include <signal.h>
 
+#include <algorithm>
 #include <chrono>
 #include <thread>
 
@@ -157,7 +158,8 @@ TEST(DistTrain, CheckpointsResumeOnAnotherWorldSize) {
 TEST(DistTrain, AKilledRankStopsTheOtherNamingIt) {
   TempDir dir("dist_kill");
   const fs::path out = dir / "avatar";
-  const auto args = train_args(out, {"--dist-timeout", "20"});
+  auto args = train_args(out);
+  *(std::find(args.begin(), args.end(), "--dist-timeout") + 1) = "20";
   const std::map<std::string, std::string> env{{"MASTER_ADDR", "127.0.0.1"},
                                                {"MASTER_PORT", std::to_string(free_port())}, {"WORLD_SIZE", "2"}};
   auto env0 = env, env1 = env;
@@ -209,6 +211,58 @@ TEST(DistTrain, LaunchReturnsAFailingRanksCode) {
   std::string none;
   EXPECT_NE(run_cli({"launch", "--nproc", "2"}, {}, &none), 0);
   EXPECT_NE(none.find("nothing to run"), std::string::npos) << none;
+}
+
+// `spa eval` on 2 ranks (each a contiguous block of the frames, rank 0 gathering): the same
+// metrics.json as one process, row for row, apart from the per-frame timings. Each frame's
+// metrics depend on that frame only and both runs use one thread, so the numbers are equal.
+TEST(DistEval, TwoRanksWriteTheMetricsOfOneProcess) {
+  TempDir dir("dist_eval");
+  train_one(dir / "avatar");
+  auto eval_args = [&](const fs::path& out) {
+    return std::vector<std::string>{"eval", "--avatar", (dir / "avatar").string(), "--subject", world().subject.string(),
+                                    "--split", "train", "--out", out.string(), "--samples", "2000", "--iou-grid", "32",
+                                    "--threads", "1", "--dist-timeout", "60"};
+  };
+  std::string log;
+  ASSERT_EQ(run_cli(eval_args(dir / "one"), {}, &log), 0) << log;
+  auto a = eval_args(dir / "two");
+  a.insert(a.begin(), {"launch", "--nproc", "2", "--"});
+  ASSERT_EQ(run_cli(a, {}, &log), 0) << log;
+  auto one = read_json_file(dir / "one" / "metrics.json"), two = read_json_file(dir / "two" / "metrics.json");
+  ASSERT_EQ(one["rows"].size(), two["rows"].size());
+  ASSERT_EQ(one["rows"].size(), 4u * 3 * 3);  // 4 frames x 3 methods x 3 regions
+  for (auto* j : {&one, &two})
+    for (auto& r : (*j)["rows"]) r.erase("seconds");
+  EXPECT_EQ(one, two);
+  EXPECT_NE(read_text(dir / "two" / "metrics.md").find("| avatar |"), std::string::npos);
+}
+
+// `spa animate` on 2 ranks (each a contiguous block of the frames; rank 0 the contact sheet,
+// animate.json and DONE): the same files as one process, byte for byte.
+TEST(DistAnimate, TwoRanksWriteTheFilesOfOneProcess) {
+  TempDir dir("dist_animate");
+  train_one(dir / "avatar");
+  auto animate_args = [&](const fs::path& out) {
+    return std::vector<std::string>{"animate", "--avatar", (dir / "avatar").string(), "--motion",
+                                    (world().subject / "train" / "Take1").string(), "--out", out.string(), "--render",
+                                    "--threads", "1", "--dist-timeout", "60"};
+  };
+  std::string log;
+  ASSERT_EQ(run_cli(animate_args(dir / "one"), {}, &log), 0) << log;
+  auto a = animate_args(dir / "two");
+  a.insert(a.begin(), {"launch", "--nproc", "2", "--"});
+  ASSERT_EQ(run_cli(a, {}, &log), 0) << log;
+  int files = 0;
+  for (const auto& e : fs::directory_iterator(dir / "one")) {
+    const auto name = e.path().filename();
+    if (name == "animate.json") continue;  // timings
+    ASSERT_TRUE(fs::exists(dir / "two" / name)) << name;
+    EXPECT_EQ(read_text(e.path()), read_text(dir / "two" / name)) << name;
+    ++files;
+  }
+  EXPECT_EQ(files, 4 * 2 + 2);  // 4 frames x (mesh + PNG), contact sheet, DONE
+  EXPECT_EQ(read_json_file(dir / "two" / "animate.json")["frames"], 4);
 }
 
 }  // namespace

@@ -6,12 +6,15 @@
 #include <cmath>
 
 #include "gltf_eval.h"
+#include "../../apps/cli/demo_report.h"
 #include "spa/avatar/pose_avatar.h"
 #include "spa/avatar/skinning.h"
 #include "spa/core/error.h"
+#include "spa/core/fs.h"
 #include "spa/core/json.h"
 #include "spa/core/torch_eigen.h"
 #include "spa/data/amass.h"
+#include "spa/io/image_io.h"
 #include "spa/io/npz.h"
 #include "spa/export/gltf_baked.h"
 #include "spa/export/gltf_export.h"
@@ -203,6 +206,35 @@ TEST(GltfAnimation, FrameRateIsAmassMocapRateElse30) {
   EXPECT_THROW(pipeline::motion_frame_rate(dir / "bad.npz"), Error);
 }
 
+// spa's own render (200 x 200, grey) of `mesh` with the vertices of poses[k] for each k in
+// `frames`, from one camera framing every pose, as browser.mjs's --match file: the camera, the size
+// and one 0/1 silhouette string per frame, row 0 at the top.
+static void write_match(const fs::path& path, const Mesh& mesh, const std::vector<MatX3f>& poses, const std::vector<int>& frames) {
+  render::RenderOptions ro;
+  ro.width = ro.height = 200;
+  ro.alpha = true;
+  ro.color = "grey";
+  for (const auto& p : poses)
+    for (int64_t v = 0; v < p.rows(); ++v) ro.frame_box.extend(Eigen::Vector3f(p.row(v).transpose()));
+  const auto cam = render::render_camera(ro.frame_box, ro);
+  const float fov = 2 * std::atan(cam.tan_half_fov_y) * 180 / static_cast<float>(M_PI);
+  Json match;
+  match["cam"] = fmt::format("{},{},{},{},{},{},{},{},{},{}", cam.eye.x(), cam.eye.y(), cam.eye.z(), cam.forward.x(),
+                             cam.forward.y(), cam.forward.z(), cam.up.x(), cam.up.y(), cam.up.z(), fov);
+  match["size"] = fmt::format("{}x{}", ro.width, ro.height);
+  match["frames"] = Json::array();
+  for (int k : frames) {
+    Mesh m = mesh;
+    m.vertices = poses.at(k);
+    const Image img = render::render_mesh(m, ro);
+    std::string mask;
+    for (int y = 0; y < img.height; ++y)
+      for (int x = 0; x < img.width; ++x) mask += img.at(x, y)[3] >= 128 ? '1' : '0';
+    match["frames"].push_back({{"frame", k}, {"mask", mask}});
+  }
+  write_json_file(path, match);
+}
+
 // The viewer in Debian's chromium (web/tests/browser.mjs): `spa view` serves a baked file and an
 // animated rig side by side; the clip plays, the avatar moves, part mode recolours, no console
 // errors, and the baked avatar's silhouette at frames 0 and 3 matches spa's own render of those
@@ -217,34 +249,55 @@ TEST(BrowserViewer, PlaysBothFilesAndMatchesSpaRenders) {
   const auto baked = body_baked(motion, 0.3f);
   exporter::write_baked_glb(dir / "baked.glb", baked);
 
-  render::RenderOptions ro;
-  ro.width = ro.height = 200;
-  ro.alpha = true;
-  ro.color = "grey";
-  for (const auto& k : baked.keys)
-    for (int64_t v = 0; v < k.rows(); ++v) ro.frame_box.extend(Eigen::Vector3f(k.row(v).transpose()));
-  const auto cam = render::render_camera(ro.frame_box, ro);
-  const float fov = 2 * std::atan(cam.tan_half_fov_y) * 180 / static_cast<float>(M_PI);
-  Json match;
-  match["cam"] = fmt::format("{},{},{},{},{},{},{},{},{},{}", cam.eye.x(), cam.eye.y(), cam.eye.z(), cam.forward.x(),
-                             cam.forward.y(), cam.forward.z(), cam.up.x(), cam.up.y(), cam.up.z(), fov);
-  match["size"] = fmt::format("{}x{}", ro.width, ro.height);
-  match["frames"] = Json::array();
-  for (int k : {0, 3}) {
-    Mesh m = baked.mesh;
-    m.vertices = baked.keys[k];
-    const Image img = render::render_mesh(m, ro);
-    std::string mask;
-    for (int y = 0; y < img.height; ++y)
-      for (int x = 0; x < img.width; ++x) mask += img.at(x, y)[3] >= 128 ? '1' : '0';
-    match["frames"].push_back({{"frame", k}, {"mask", mask}});
-  }
-  write_json_file(dir / "match.json", match);
+  write_match(dir / "match.json", baked.mesh, baked.keys, {0, 3});
   std::string out;
   const int rc = test::run_node("tests/browser.mjs", {SPA_CLI_PATH, (dir / "baked.glb").string(),
                                                       (dir / "anim.glb").string(), "--match", (dir / "match.json").string()},
                                 &out);
   EXPECT_EQ(rc, 0) << out;
   EXPECT_NE(out.find("browser: OK"), std::string::npos) << out;
+  EXPECT_NE(out.find("frame 3 silhouette IoU"), std::string::npos) << out;
+}
+
+// spa demo's report.html (cli/demo_report.h) on a demo folder holding the animated rig twice (as
+// the avatar and as the try-on) and a metric table: the page has the pictures, the table and the
+// viewer embedded on both files; in chromium, served by `spa view report.html`, both viewers load
+// and play without console errors, and the first one, seen from spa's render camera, matches spa's
+// own LBS pose of frames 0 and 3 (silhouette IoU >= 0.9).
+TEST(BrowserViewer, DemoReportEmbedsPlayingViewersThatMatchSpaRenders) {
+  SPA_REQUIRE_WEB("node", "node_modules/playwright-core", "dist/index.html", "/usr/bin/chromium");
+  test::TempDir dir;
+  const auto betas = torch::zeros({model().num_betas()});
+  const auto rig = body_rig(betas);
+  const auto motion = random_motion(5, 11);
+  const auto clip = pipeline::motion_clip(model(), betas, motion, 30.0);
+  for (const char* who : {"alice", "alice_wearing_bob"}) {
+    fs::create_directories(dir / "animation" / who);
+    exporter::write_glb(dir / "animation" / who / "avatar.glb", rig, &clip);
+  }
+  fs::create_directories(dir / "renders");
+  io::write_png(dir / "renders/avatar_labels.png", Image(8, 8, 3));  // the one picture this folder has
+  fs::create_directories(dir / "eval/alice");
+  write_text_atomic(dir / "eval/alice/metrics.md", "| method | CD all (mm) |\n|---|---|\n| avatar | 1.23 |\n");
+  EXPECT_EQ(cli::write_demo_report(dir.path(), "spa demo --out x", test::web_dir() + "/dist"), 2);
+  const std::string html = read_file_text(dir / "report.html");
+  EXPECT_NE(html.find("<tr><td>avatar</td><td>1.23</td></tr>"), std::string::npos) << html;
+  EXPECT_NE(html.find("<img alt=\"parts\" src=\"renders/avatar_labels.png\">"), std::string::npos) << html;
+  EXPECT_NE(html.find("(not produced: <code>renders/subject.png</code>)"), std::string::npos) << html;
+  EXPECT_NE(html.find("src=\"viewer/index.html?a=../animation/alice_wearing_bob/avatar.glb\""), std::string::npos);
+  EXPECT_TRUE(fs::exists(dir / "viewer/index.html"));
+  EXPECT_NE(read_file_text(dir / "report.md").find("| avatar | 1.23 |"), std::string::npos);
+
+  const auto weights = exporter::read_glb(dir / "animation/alice/avatar.glb").weights;  // the top 4 glTF carries
+  std::vector<MatX3f> poses;
+  for (const auto& p : motion) poses.push_back(spa_lbs(rig, weights, p, betas));
+  write_match(dir / "match.json", rig.mesh, poses, {0, 3});
+  std::string out;
+  const int rc = test::run_node("tests/browser.mjs", {SPA_CLI_PATH, (dir / "report.html").string(), "--match",
+                                                      (dir / "match.json").string()},
+                                &out);
+  EXPECT_EQ(rc, 0) << out;
+  EXPECT_NE(out.find("browser: OK"), std::string::npos) << out;
+  EXPECT_NE(out.find("report viewer 2: loaded 1 view(s), 5 frames"), std::string::npos) << out;
   EXPECT_NE(out.find("frame 3 silhouette IoU"), std::string::npos) << out;
 }

@@ -39,9 +39,11 @@ def test_pose_shapes_and_template(avatar, model, frame):
     np.testing.assert_allclose(batch[0], points[0], atol=1e-5)
     np.testing.assert_allclose(batch[1], avatar.pose()[0][0], atol=1e-5)
     np.testing.assert_allclose(avatar.pose(frame)[0], points, atol=0)
-    # Posed points follow the body: their centre is near the posed body's.
+    # Posed points follow the body: most lie within a few cm of its posed vertices (means differ:
+    # the points are area-uniform, the vertices dense on the head and hands).
     body = model.forward(**p).vertices[0]
-    assert np.linalg.norm(points[0].mean(0) - body.mean(0)) < 0.05
+    nearest = np.sqrt(((points[0][:, None, :] - body[None, :, :]) ** 2).sum(-1).min(1))
+    assert np.median(nearest) < 0.05, np.median(nearest)  # a wrong pose or translation: > 0.1
 
 
 def test_mesh_equals_spa_animate(avatar, world, frame, tmp_path):

@@ -67,10 +67,14 @@ def test_corrupt_and_mismatched_inputs_raise_spa_error(tmp_path, world):
         pickle.dump(os.system, f)  # a global outside the data constructors: never executed
     with pytest.raises(spa.Error, match="posix.system|os.system"):
         spa.io.read_pickle(evil)
-    nan = tmp_path / "nan.json"
-    nan.write_text('{"transl": [0, NaN, 0]}')
+    nan = tmp_path / "nan.npz"
+    np.savez(nan, transl=np.array([[0, np.nan, 0]]))
     with pytest.raises(spa.Error, match="transl"):
         spa.load_params(nan)
+    nan_json = tmp_path / "nan.json"  # Python's json.dump writes NaN, which is not JSON
+    nan_json.write_text('{"transl": [0, NaN, 0]}')
+    with pytest.raises(spa.Error, match="nan.json' is not valid JSON"):
+        spa.load_params(nan_json)
     # An avatar posed with another body model (other vertices) is refused before any work.
     from conftest import run_cli
     run_cli("make-body-model", "--out", tmp_path / "other.npz", "--vertices", "2000", "--seed", "5")

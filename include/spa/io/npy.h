@@ -7,18 +7,43 @@
 #pragma once
 #include <cstdint>
 #include <filesystem>
+#include <memory>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 namespace spa::io {
 
 namespace fs = std::filesystem;
 
+// An allocator whose resize() leaves new bytes uninitialised. Array bytes are always written in
+// full right after (inflated, read, converted), so the zero fill of std::allocator would be one
+// more pass over every array: 27 % of `spa model-info` before this (issue #23).
+template <class T>
+struct UninitAllocator : std::allocator<T> {
+  template <class U>
+  struct rebind {
+    using other = UninitAllocator<U>;
+  };
+  UninitAllocator() = default;
+  template <class U>
+  UninitAllocator(const UninitAllocator<U>&) noexcept {}
+  template <class U>
+  void construct(U* p) noexcept(std::is_nothrow_default_constructible_v<U>) {
+    ::new (static_cast<void*>(p)) U;  // default-, not value-initialised
+  }
+  template <class U, class... Args>
+  void construct(U* p, Args&&... args) {
+    ::new (static_cast<void*>(p)) U(std::forward<Args>(args)...);
+  }
+};
+using ByteBuffer = std::vector<uint8_t, UninitAllocator<uint8_t>>;
+
 struct NpyArray {
   std::string descr;            // numpy dtype string, e.g. "<f4", ">i8", "|u1", "|b1"
   std::vector<int64_t> shape;   // empty for a 0-d (scalar) array
   bool fortran_order = false;   // data is column-major (numpy's order='F')
-  std::vector<uint8_t> data;    // raw element bytes, numel() * item_size(), in `descr` byte order
+  ByteBuffer data;              // raw element bytes, numel() * item_size(), in `descr` byte order
 
   int64_t numel() const;        // product of shape (1 for a 0-d array)
   size_t item_size() const;     // bytes per element, from descr

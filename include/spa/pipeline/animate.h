@@ -27,6 +27,10 @@ struct AnimateOptions {
   // Set: each frame's mesh is this rest mesh moved (fixed_topology.h, what the baked glTF holds)
   // instead of a new surface meshed from the posed points.
   const FixedTopology* fixed = nullptr;
+  // Sharding over processes (spa animate --dist): this process writes the frames of contiguous
+  // block `shard` of `shards` (its meshes and PNGs) and nothing else; the lead then calls
+  // finish_animation once every block is written.
+  int shard = 0, shards = 1;
 };
 
 struct AnimateReport {
@@ -34,6 +38,7 @@ struct AnimateReport {
   double seconds = 0;                            // wall time of the whole loop
   std::map<std::string, double> stage_seconds;   // pose, mesh, colour, write (+ render)
   std::vector<fs::path> meshes;
+  fs::path avatar;                               // the avatar's folder (animate.json)
 };
 
 // Vertex colours by K-NN inverse-distance aggregation of per-point colours [N,3] (0..1) at the
@@ -54,8 +59,15 @@ body::SmplxParams template_params(const CompositeAvatar& avatar, const body::Smp
 Mesh posed_avatar_mesh(const fs::path& avatar_dir, const fs::path& model_path, const fs::path& motion, int frame,
                        bool labelled_points);
 
-// Writes out/<frame name>.<format> per frame (names with '/' become '_'), out/animate.json.
+// Writes out/<frame name>.<format> per frame (names with '/' become '_'), out/animate.json, and
+// with options.render a PNG per frame and out/contact_sheet.png; the last file written is out/DONE.
+// With options.shards > 1 only the block's meshes and PNGs.
 AnimateReport animate(const CompositeAvatar& avatar, const body::SmplxModel& model,
                       const std::vector<MotionFrame>& frames, const fs::path& out, const AnimateOptions& options);
+
+// What animate writes after the frames: the contact sheet (from the frames' PNGs when
+// options.render), animate.json with `report`, then DONE.
+void finish_animation(const std::vector<MotionFrame>& frames, const fs::path& out, const AnimateOptions& options,
+                      const AnimateReport& report);
 
 }  // namespace spa::pipeline

@@ -22,6 +22,10 @@ struct EvalOptions {
   eval::MetricOptions metrics;
   bool baselines = true;       // also evaluate the SMPL-X body and the meshed scan points
   int64_t scan_points = 0;     // points sampled from the scan for the upper-bar row (0 = avatar's N)
+  // Sharding over processes (spa eval --dist): the selected frames split into `shards`
+  // contiguous blocks, this process evaluating block `shard`; concatenating the blocks' rows in
+  // shard order gives the rows of one process (each frame's metrics depend on that frame only).
+  int shard = 0, shards = 1;
 };
 
 struct EvalRow {
@@ -42,6 +46,9 @@ EvalReport evaluate_avatar(const CompositeAvatar& avatar, const body::SmplxModel
 // metrics.json's content: {"rows": [{frame, method, region, cd_mm, ..., seconds, iou_cells}],
 // "train_seconds"} (the Python bindings return it as a dict).
 Json eval_report_json(const EvalReport& report);
+// The rows back from eval_report_json's "rows" (for merging shards); throws spa::Error naming
+// `what` and the missing or mistyped field.
+std::vector<EvalRow> eval_rows_from_json(const Json& rows, const std::string& what);
 
 // Writes per_frame.csv, metrics.md and metrics.json into out (atomically each).
 void write_eval_report(const EvalReport& report, const fs::path& out);

@@ -38,6 +38,7 @@ async function main() {
     setFrame: (k) => { playback.playing = false; playback.setFrame(k); },
     setParts: onParts,
     setSilhouette: (on) => { for (const v of views) v.setSilhouette(on); },
+    setCamera: (cam, w, h) => { for (const v of views) v.setCamera(cam, w, h); },
   });
   requestAnimationFrame(tick);
   status.textContent = `${models.length} file(s), ${playback.frames} frames`;
