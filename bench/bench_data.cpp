@@ -1,6 +1,10 @@
 // `spa bench data`: time to load one scan frame in each X-Humans mesh format, and to sample
 // 51,200 oriented points (METHOD.md section 5, N per frame) from a 100k-face scan, against
-// Open3D's samplers on the same mesh in the same run.
+// Open3D's samplers on the same mesh in the same run; and reading the body model's npz (issue #23)
+// against zlib, which numpy.load and spa before libdeflate used, on the same DEFLATE streams.
+
+#include <libdeflate.h>
+#include <zlib.h>
 
 #include <CLI/CLI.hpp>
 #include <cstdio>
@@ -22,6 +26,57 @@
 #include "spa/mesh/open3d_plugin.h"
 
 namespace spa::bench {
+namespace {
+
+// Each array's .npy bytes as one raw DEFLATE stream (what an npz member holds), zlib level 6.
+std::vector<std::pair<std::vector<uint8_t>, size_t>> deflate_members(const io::NpzMap& arrays) {
+  std::vector<std::pair<std::vector<uint8_t>, size_t>> out;
+  for (const auto& [key, a] : arrays) {
+    const std::vector<uint8_t> raw = io::serialize_npy(a);
+    z_stream zs{};
+    SPA_CHECK(deflateInit2(&zs, 6, Z_DEFLATED, -MAX_WBITS, 8, Z_DEFAULT_STRATEGY) == Z_OK, "deflateInit2");
+    std::vector<uint8_t> packed(deflateBound(&zs, raw.size()));
+    zs.next_in = const_cast<Bytef*>(raw.data());
+    zs.avail_in = static_cast<uInt>(raw.size());
+    zs.next_out = packed.data();
+    zs.avail_out = static_cast<uInt>(packed.size());
+    SPA_CHECK(deflate(&zs, Z_FINISH) == Z_STREAM_END, "deflate of member '{}'", key);
+    packed.resize(zs.total_out);
+    deflateEnd(&zs);
+    out.push_back({std::move(packed), raw.size()});
+  }
+  return out;
+}
+
+// The reference: zlib's inflate into a zero-filled std::vector, one member after the other.
+void inflate_zlib(const std::vector<std::pair<std::vector<uint8_t>, size_t>>& members) {
+  for (const auto& [packed, n] : members) {
+    std::vector<uint8_t> out(n);
+    z_stream zs{};
+    inflateInit2(&zs, -MAX_WBITS);
+    zs.next_in = const_cast<Bytef*>(packed.data());
+    zs.avail_in = static_cast<uInt>(packed.size());
+    zs.next_out = out.data();
+    zs.avail_out = static_cast<uInt>(n);
+    SPA_CHECK(inflate(&zs, Z_FINISH) == Z_STREAM_END, "zlib inflate");
+    inflateEnd(&zs);
+  }
+}
+
+// What npz.cpp does per member: libdeflate into an uninitialised buffer (serial here, to compare
+// the inflaters; read_npz also spreads the members over the cores).
+void inflate_libdeflate(const std::vector<std::pair<std::vector<uint8_t>, size_t>>& members) {
+  libdeflate_decompressor* d = libdeflate_alloc_decompressor();
+  for (const auto& [packed, n] : members) {
+    io::ByteBuffer out(n);
+    SPA_CHECK(libdeflate_deflate_decompress(d, packed.data(), packed.size(), out.data(), n, nullptr) ==
+                  LIBDEFLATE_SUCCESS,
+              "libdeflate inflate");
+  }
+  libdeflate_free_decompressor(d);
+}
+
+}  // namespace
 
 int bench_data(const Args& args) {
   CLI::App app{"Times frame loading (pkl, ply, obj) and oriented point sampling against Open3D", "spa bench data"};
@@ -95,6 +150,21 @@ int bench_data(const Args& args) {
   t.add({fmt::format("sample {} even (sample elimination)", points), ms(ours_e.median_s),
          "Open3D SamplePointsPoissonDisk", ms(o3d_e.median_s), fmt::format("{:.2f}", o3d_e.median_s / ours_e.median_s)});
   t.add({fmt::format("region labels of {} points", points), ms(regions.median_s), "", "", ""});
+
+  // The body model file (issue #23): its members inflated by libdeflate vs zlib, and the whole read.
+  const io::NpzMap model_arrays = synth::make_synthetic_model({});
+  const fs::path model_file = fs::path(work) / "model.npz";
+  io::write_npz(model_file, model_arrays);
+  const auto members = deflate_members(model_arrays);
+  size_t bytes = 0;
+  for (const auto& m : members) bytes += m.second;
+  const Timing inf_ours = time_it([&] { inflate_libdeflate(members); }, reps);
+  const Timing inf_zlib = time_it([&] { inflate_zlib(members); }, reps);
+  const Timing read_ours = time_it([&] { io::read_npz(model_file); }, reps);
+  t.add({fmt::format("inflate the default model's members ({:.0f} MB), serial", bytes / 1e6), ms(inf_ours.median_s),
+         "zlib inflate, zero-filled buffers", ms(inf_zlib.median_s), fmt::format("{:.2f}", inf_zlib.median_s / inf_ours.median_s)});
+  t.add({"read_npz of that model (file read, parallel inflate, CRC, parse)", ms(read_ours.median_s),
+         "zlib inflate alone, serial", ms(inf_zlib.median_s), fmt::format("{:.2f}", inf_zlib.median_s / read_ours.median_s)});
   std::printf("%s\n", machine_line().c_str());
   t.print();
   return 0;

@@ -2,11 +2,13 @@
 // SmplxModel::forward (smplx_model.cpp) in float32; the J_regressor folds use float64 as there.
 #include "spa/body/smplx_eigen.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include "spa/body/parts.h"
 #include "spa/body/smplx_file.h"
 #include "spa/core/error.h"
+#include "spa/core/huge_pages.h"
 
 namespace spa::body {
 
@@ -19,12 +21,18 @@ void with_floats(const ArrayView& a, F&& f) {
   else f(static_cast<const double*>(a.data));
 }
 
-// Columns [c0, c0 + nc) of an array read as [rows, cols], as float32.
+// Columns [c0, c0 + nc) of an array read as [rows, cols], as float32 (column-major). Blocks of
+// rows keep both the row-major reads and the column-major writes within cache.
 MatXf columns(const ArrayView& a, int64_t rows, int64_t cols, int64_t c0, int64_t nc) {
   MatXf out(rows, nc);
+  advise_huge_pages(out.data(), sizeof(float) * static_cast<size_t>(out.size()));
+  constexpr int64_t kBlock = 256;
   with_floats(a, [&](const auto* p) {
-    for (int64_t r = 0; r < rows; ++r)
-      for (int64_t c = 0; c < nc; ++c) out(r, c) = static_cast<float>(p[r * cols + c0 + c]);
+    for (int64_t r0 = 0; r0 < rows; r0 += kBlock) {
+      const int64_t r1 = std::min(rows, r0 + kBlock);
+      for (int64_t c = 0; c < nc; ++c)
+        for (int64_t r = r0; r < r1; ++r) out(r, c) = static_cast<float>(p[r * cols + c0 + c]);
+    }
   });
   return out;
 }

@@ -9,6 +9,8 @@
 #include "npy_header.h"
 
 namespace spa::io {
+
+
 namespace {
 
 constexpr uint8_t kMagic[6] = {0x93, 'N', 'U', 'M', 'P', 'Y'};

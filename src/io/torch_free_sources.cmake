@@ -4,6 +4,7 @@
 set(SPA_TORCH_FREE_IO_SOURCES
   ${SPA_ROOT}/src/core/error.cpp
   ${SPA_ROOT}/src/core/fs.cpp
+  ${SPA_ROOT}/src/core/huge_pages.cpp
   ${SPA_ROOT}/src/core/log.cpp
   ${SPA_ROOT}/src/core/mesh.cpp
   ${SPA_ROOT}/src/io/read_budget.cpp

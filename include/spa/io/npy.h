@@ -12,6 +12,8 @@
 #include <type_traits>
 #include <vector>
 
+#include "spa/core/huge_pages.h"
+
 namespace spa::io {
 
 namespace fs = std::filesystem;
@@ -21,6 +23,9 @@ namespace fs = std::filesystem;
 // more pass over every array: 27 % of `spa model-info` before this (issue #23).
 template <class T>
 struct UninitAllocator : std::allocator<T> {
+  // Large arrays on huge pages (core/huge_pages.h).
+  T* allocate(size_t n) { return static_cast<T*>(allocate_large(n * sizeof(T))); }
+  void deallocate(T* p, size_t n) noexcept { free_large(p, n * sizeof(T)); }
   template <class U>
   struct rebind {
     using other = UninitAllocator<U>;
