@@ -152,7 +152,11 @@ try {
     targets = [{ target: page.mainFrame(), name: 'viewer', views: files.length }];
   }
   for (const t of targets) await checkViewer(t.target, t.name, t.views);
-  if (process.env.SPA_SCREENSHOT) await page.screenshot({ path: process.env.SPA_SCREENSHOT });  // for the README
+  if (process.env.SPA_SCREENSHOT) {  // for the README: frame 0, part colours
+    for (const t of targets) await t.target.evaluate(() => window.spaViewer.setFrame(0));
+    await grab(targets[0].target);
+    await page.screenshot({ path: process.env.SPA_SCREENSHOT });
+  }
   if (match) await matchFrames(targets[0].target, page);
   if (errors.length) fail(`console errors: ${errors.join(' | ')}`);
   if (!process.exitCode) console.log('browser: OK');

@@ -13,6 +13,13 @@ export async function loadGlb(url) {
   if (!meshes.length) throw new Error(`${url}: no mesh in the file`);
   for (const m of meshes) {
     m.frustumCulled = false;  // skinned / morphed bounds are the rest pose's
+    // Morph targets without normal targets (spa's baked files) would be lit with the rest pose's
+    // normals: limbs that moved turn black. Normals from the shown surface instead.
+    const morphs = m.geometry.morphAttributes;
+    if (morphs.position?.length && !morphs.normal?.length) {
+      m.material.flatShading = true;
+      m.material.needsUpdate = true;
+    }
     m.userData.colours = m.geometry.getAttribute('color') ?? null;
   }
   return { scene: gltf.scene, clip: gltf.animations[0] ?? null, meshes, hasParts: meshes.some((m) => m.geometry.getAttribute('_part')) };

@@ -36,7 +36,7 @@ async function main() {
   Object.assign(api, {
     frames: playback.frames, hasParts, parts: false, playback,
     setFrame: (k) => { playback.playing = false; playback.setFrame(k); },
-    setParts: onParts,
+    setParts: (on) => { document.getElementById('parts').checked = on; onParts(on); },
     setSilhouette: (on) => { for (const v of views) v.setSilhouette(on); },
     setCamera: (cam, w, h) => { for (const v of views) v.setCamera(cam, w, h); },
   });
