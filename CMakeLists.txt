@@ -51,8 +51,11 @@ if(SPA_PYTHON)
   endif()
   if(Python3_FOUND AND pybind11_FOUND)
     # The module links the static spa_core into a shared object: its objects (thread-locals
-    # included) must be position-independent; one flag for every target keeps PCH reuse valid.
+    # included) must be position-independent. Executables compile with -fPIC too (CMake would
+    # give them -fPIE), so that they can reuse spa_core's precompiled header (gcc refuses a PCH
+    # built with other PIC/PIE flags: -Winvalid-pch, and compiles without it).
     set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+    set(CMAKE_CXX_COMPILE_OPTIONS_PIE ${CMAKE_CXX_COMPILE_OPTIONS_PIC})
   else()
     message(STATUS "spa: Python module not built (needs python3-dev and pybind11-dev; scripts/setup.sh installs them)")
     set(SPA_PYTHON OFF)

@@ -8,6 +8,7 @@ add_library(spa_bench STATIC
   bench_mesh.cpp
   bench_paper.cpp
   bench_startup.cpp
+  bench_dist.cpp
 )
 target_include_directories(spa_bench PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(spa_bench PUBLIC spa_core spa_cli_util)

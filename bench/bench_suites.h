@@ -15,5 +15,6 @@ int bench_mesh(const Args& args);     // our mesher vs Open3D screened Poisson (
 int bench_animate(const Args& args);  // frames per second of spa animate (issue #6)
 int bench_paper(const Args& args);    // the paper's Tables 2 and 3 on synthetic subjects (issue #8)
 int bench_startup(const Args& args);  // whole-process start-up, model loading and posing (issue #23)
+int bench_dist(const Args& args);     // data-parallel training steps on 1..N ranks (issue #17)
 
 }  // namespace spa::bench

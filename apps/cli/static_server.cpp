@@ -11,7 +11,10 @@
 #include <cstring>
 #include <fstream>
 #include <map>
+#include <condition_variable>
+#include <mutex>
 #include <sstream>
+#include <thread>
 
 #include "spa/core/error.h"
 #include "spa/core/log.h"
@@ -95,21 +98,38 @@ std::string StaticServer::file_url(size_t i) const {
 }
 
 void StaticServer::serve(const std::function<bool()>& stop) {
+  // A thread per connection: browsers open speculative connections that send nothing for a
+  // while, and one of those must not hold up the requests on the others.
+  std::mutex m;
+  std::condition_variable done;
+  int active = 0;
   while (!stop()) {
     pollfd p{fd_, POLLIN, 0};
     if (::poll(&p, 1, 200) <= 0) continue;
     const int client = ::accept(fd_, nullptr, nullptr);
     if (client < 0) continue;
-    timeval tv{5, 0};  // a stalled client cannot hold the server
+    timeval tv{30, 0};  // a stalled client frees its thread after 30 s
     ::setsockopt(client, SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof tv);
     ::setsockopt(client, SOL_SOCKET, SO_SNDTIMEO, &tv, sizeof tv);
-    try {
-      handle(client);
-    } catch (const std::exception& e) {
-      log::warn("spa view: {}", e.what());
+    {
+      std::lock_guard<std::mutex> lock(m);
+      ++active;
     }
-    ::close(client);
+    std::thread([this, client, &m, &done, &active] {
+      try {
+        handle(client);
+      } catch (const std::exception& e) {
+        log::warn("spa view: {}", e.what());
+      }
+      ::close(client);
+      std::lock_guard<std::mutex> lock(m);
+      --active;
+      done.notify_all();
+    }).detach();
   }
+  // The connections still open end within their timeout; wait for them (they use this object).
+  std::unique_lock<std::mutex> lock(m);
+  done.wait(lock, [&] { return active == 0; });
 }
 
 void StaticServer::handle(int client) const {

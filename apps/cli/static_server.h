@@ -1,5 +1,5 @@
 // A small HTTP/1.1 server for `spa view`: GET / HEAD of static files under one folder, plus
-// named files mapped to /files/<i>/<name>; one connection at a time, Connection: close, bound to
+// named files mapped to /files/<i>/<name>; a thread per connection, Connection: close, bound to
 // 127.0.0.1 only. Enough for a browser to load the viewer and its .glb files.
 #pragma once
 #include <filesystem>

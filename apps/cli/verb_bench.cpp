@@ -14,7 +14,8 @@ struct Suite {
 const Suite kSuites[] = {{"body", bench::bench_body},       {"data", bench::bench_data},
                          {"kernels", bench::bench_kernels}, {"mesh", bench::bench_mesh},
                          {"animate", bench::bench_animate}, {"paper", bench::bench_paper},
-                         {"startup", bench::bench_startup}};
+                         {"startup", bench::bench_startup},
+                         {"dist", bench::bench_dist}};
 
 }  // namespace
 

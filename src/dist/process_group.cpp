@@ -180,12 +180,16 @@ void ProcessGroup::allreduce_sum(torch::Tensor& t, const std::string& what) {
   if (size_ == 1) return;
   SPA_CHECK(t.is_contiguous() && t.device().is_cpu(), "allreduce '{}': expected a contiguous CPU tensor", what);
   ++seq_;
+  const auto t0 = std::chrono::steady_clock::now();
   try {
     std::vector<at::Tensor> v{t};
     impl_->pg->allreduce(v, c10d::AllreduceOptions{})->wait();
   } catch (const std::exception& e) {
     fail(what, e);
   }
+  ++traffic_.calls;
+  traffic_.bytes += t.numel() * static_cast<int64_t>(t.element_size());
+  traffic_.seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
 void ProcessGroup::broadcast(torch::Tensor& t, int root, const std::string& what) {

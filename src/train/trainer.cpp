@@ -824,6 +824,7 @@ TrainResult Trainer::run() {
     if (resumed && stage == start_stage && resumed->has_optimizer) load_optimizer(resume_from, *opt);
     Progress prog(stage_name(stage), total);
     prog.start_at(step);
+    const auto traffic0 = group_->allreduce_traffic();
     auto save = [&](int st, int64_t sp, torch::optim::Optimizer* op) {
       if (!lead()) return;
       const double before = seconds_before_;
@@ -858,6 +859,13 @@ TrainResult Trainer::run() {
         save(stage, step + 1, opt.get());
     }
     prog.finish();
+    if (group_->size() > 1 && step > 0) {  // one line per stage: what the data parallelism cost
+      const auto& t = group_->allreduce_traffic();
+      const int64_t calls = t.calls - traffic0.calls;
+      log::info("{}: {} all-reduces, {:.3f} s ({:.2f} ms and {:.3f} MB per all-reduce) on {} ranks", stage_name(stage),
+                calls, t.seconds - traffic0.seconds, 1e3 * (t.seconds - traffic0.seconds) / std::max<int64_t>(calls, 1),
+                1e-6 * static_cast<double>(t.bytes - traffic0.bytes) / std::max<int64_t>(calls, 1), group_->size());
+    }
     broadcast_state(fmt::format("rank 0's parameters after {}", stage_name(stage)));
     end_stage(stage);
     if (stage + 1 < kNumStages) save(stage + 1, 0, nullptr);

@@ -41,7 +41,9 @@ TEST(Skinning, RelativeTransformsCancelTheTemplate) {
   A.select(2, 3).select(2, 3).fill_(1);
   A.slice(2, 0, 3).slice(3, 0, 3) += 3 * torch::eye(3);  // well conditioned
   auto rel = relative_bone_transforms(A, A[0]);
-  EXPECT_LT(max_abs(rel[0], torch::eye(4).expand({55, 4, 4})), 1e-5);
+  // float32 inverse-times-matrix: a few ulps of entries up to ~6 (3.05e-5 seen with another
+  // BLAS threading); a wrong composition order is off by O(1).
+  EXPECT_LT(max_abs(rel[0], torch::eye(4).expand({55, 4, 4})), 1e-4);
 }
 
 TEST(Skinning, SingleBoneIsARigidTransform) {

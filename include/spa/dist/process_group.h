@@ -42,6 +42,14 @@ class ProcessGroup {
   void broadcast_bytes(std::string& bytes, int root, const std::string& what);
   void barrier(const std::string& what);
 
+  // What this rank's all-reduces cost so far: calls, bytes of its buffers, and seconds inside
+  // them (the transfer plus the wait for the slowest rank), for logs and `spa bench dist`.
+  struct Traffic {
+    int64_t calls = 0, bytes = 0;
+    double seconds = 0;
+  };
+  const Traffic& allreduce_traffic() const { return traffic_; }
+
  private:
   struct Impl;
   ProcessGroup();
@@ -51,6 +59,7 @@ class ProcessGroup {
   int rank_ = 0, size_ = 1;
   std::chrono::milliseconds timeout_{kDefaultTimeout};
   int64_t seq_ = 0;  // collectives so far (the same count on every rank)
+  Traffic traffic_;
 };
 
 }  // namespace spa::dist
