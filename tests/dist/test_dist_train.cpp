@@ -83,7 +83,8 @@ void train_ranks(int n, const fs::path& out, std::vector<std::string> extra = {}
 // two ranks as two half sums plus one all-reduce addition. Each step's gradient then differs
 // by a few ulps (relative ~1e-7), Adam turns that into update differences of the same relative
 // size, and over the run's ~100 steps these compound. Measured on this machine: the largest
-// difference of any array is MEASURED (relative to the array's largest value). 1e-3 leaves
+// difference of any array is 6.9e-6 (the appearance features, relative to their largest
+// value; 2026-12-22). 1e-3 leaves
 // room for other BLAS builds, and is three orders below what a real error gives (a missing
 // all-reduce, a shard drawn with the wrong seeds or a wrong weight differ by 1e-1 or more).
 constexpr double kRelTol = 1e-3;
