@@ -2,7 +2,7 @@
 """spa.BodyModel.forward from Python against the numpy reference (tests/body/smplx_reference.py)
 and against the C++ forward (`spa bench body`), in one run on one model file (issue #19).
 
-    PYTHONPATH=build/python python3 bench/python_forward.py [--model M.npz] [--reps 10]
+    PYTHONPATH=build/python /usr/bin/python3 bench/python_forward.py [--model M.npz] [--reps 10]
 
 Prints a markdown table: forwards per second at batch 1 and 64 (with pose correctives) and the
 Python call's overhead over the C++ forward (the conversions in and out: checks, copies).

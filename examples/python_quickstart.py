@@ -4,7 +4,7 @@ CLI, which owns the synthetic generators), pose the model, train a tiny avatar w
 its loss, mesh and render a test frame, evaluate, and plot the loss with matplotlib if present.
 
     scripts/build.sh spa-cli spa_python
-    PYTHONPATH=build/python python3 examples/python_quickstart.py [OUT_DIR]
+    PYTHONPATH=build/python /usr/bin/python3 examples/python_quickstart.py [OUT_DIR]
 """
 import glob
 import os
