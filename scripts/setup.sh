@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Installs exactly the Debian packages spa needs that are missing. Idempotent; quiet when
-# nothing is to do. Usage: scripts/setup.sh [--tests] [--web]   (--tests adds what the tests use
-# and implies --web; --web adds node, npm and chromium for the web viewer and its tests)
+# nothing is to do. Usage: scripts/setup.sh [--tests] [--web]   (--web adds node and npm and
+# builds the web viewer, web/dist; --tests adds what the tests use, chromium included, and
+# implies --web)
 set -euo pipefail
 
 packages=(
@@ -30,9 +31,9 @@ done
 if ((tests)); then
   packages+=(python3-numpy python3-scipy)   # real producers of .npy/.npz/.pkl for the tests
   packages+=(python3-pytest)                # the Python module's tests (tests/python)
+  packages+=(chromium)                      # the viewer's browser tests (playwright-core drives it)
 fi
 if ((web)); then                            # web/: the viewer (three.js), glTF-Validator, Playwright
-  packages+=(chromium)
   # Debian's node + npm, unless a node with npm is already there (a nodesource nodejs ships npm).
   command -v node >/dev/null && command -v npm >/dev/null || packages+=(nodejs npm)
 fi
