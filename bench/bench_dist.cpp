@@ -7,7 +7,6 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
-#include <fstream>
 #include <regex>
 #include <sstream>
 
@@ -154,16 +153,16 @@ int bench_dist(const Args& args) {
         // when it must (a rank needs at least one frame); per-frame compute from the 1-rank step;
         // the ring all-reduce moves 2 (R-1)/R of the buffer per rank over the assumed network.
         const double frame_s = one.step_s / o.batch;
-        const int64_t geometry_steps_for = [&] { return static_cast<int64_t>(std::ceil(100.0 * paper_frames / o.batch)); }();
+        const auto steps_at = [&](int64_t batch) { return static_cast<int64_t>(std::ceil(100.0 * paper_frames / batch)); };
         projection += fmt::format(
             "\nProjection of the paper preset's geometry stage (100 epochs of {} frames, batch {} -> {} steps on one "
             "machine), from a measured {:.2f} s per frame per core and {:.2f} MB per all-reduce, {} Gb/s between "
             "machines:\n\n| machines | ranks | global batch | steps | step (s) | geometry stage |\n|---|---|---|---|---|---|\n",
-            paper_frames, o.batch, geometry_steps_for, frame_s, r.mb, network_gbps);
+            paper_frames, o.batch, steps_at(o.batch), frame_s, r.mb, network_gbps);
         for (int machines : {1, 8, 32}) {
           const int R = 2 * machines;
           const int64_t B = std::max<int64_t>(o.batch, R);
-          const int64_t S = static_cast<int64_t>(std::ceil(100.0 * paper_frames / B));
+          const int64_t S = steps_at(B);
           const double comm = machines == 1 ? r.allreduce_ms / 1e3
                                             : 2.0 * (R - 1) / R * r.mb * 8e6 / (network_gbps * 1e9);
           const double step = std::ceil(static_cast<double>(B) / R) * frame_s + comm;
