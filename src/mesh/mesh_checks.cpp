@@ -32,6 +32,24 @@ int find(std::vector<int>& p, int x) {
 }
 }  // namespace
 
+std::vector<int> face_components(const MatX3i& faces, int64_t num_vertices) {
+  std::vector<int> parent(static_cast<size_t>(num_vertices));
+  std::iota(parent.begin(), parent.end(), 0);
+  for (int64_t i = 0; i < faces.rows(); ++i) {
+    const int a = find(parent, faces(i, 0));
+    parent[find(parent, faces(i, 1))] = a;
+    parent[find(parent, faces(i, 2))] = a;
+  }
+  std::vector<int> id(static_cast<size_t>(num_vertices), -1), out(static_cast<size_t>(faces.rows()));
+  int next = 0;
+  for (int64_t i = 0; i < faces.rows(); ++i) {
+    int& c = id[static_cast<size_t>(find(parent, faces(i, 0)))];
+    if (c < 0) c = next++;
+    out[static_cast<size_t>(i)] = c;
+  }
+  return out;
+}
+
 TopologyReport check_topology(const MatX3f& vertices, const MatX3i& faces) {
   TopologyReport r;
   const int64_t F = faces.rows();
@@ -61,16 +79,8 @@ TopologyReport check_topology(const MatX3f& vertices, const MatX3i& faces) {
     if (n == 2 && (keys[i] & 1) == (keys[i + 1] & 1)) ++r.misoriented_edges;
     i = j;
   }
-  std::vector<int> parent(vertices.rows());
-  std::iota(parent.begin(), parent.end(), 0);
-  for (int64_t i = 0; i < F; ++i) {
-    const int a = find(parent, faces(i, 0));
-    parent[find(parent, faces(i, 1))] = a;
-    parent[find(parent, faces(i, 2))] = a;
-  }
-  std::vector<char> root(vertices.rows(), 0);
-  for (int64_t i = 0; i < F; ++i) root[find(parent, faces(i, 0))] = 1;
-  r.components = std::count(root.begin(), root.end(), 1);
+  const std::vector<int> comp = face_components(faces, vertices.rows());
+  r.components = comp.empty() ? 0 : *std::max_element(comp.begin(), comp.end()) + 1;
   r.signed_volume = signed_volume(vertices, faces);
   return r;
 }

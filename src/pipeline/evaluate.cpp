@@ -1,5 +1,6 @@
 #include "spa/pipeline/evaluate.h"
 
+#include <array>
 #include <chrono>
 
 #include "spa/core/error.h"
@@ -21,7 +22,6 @@ std::vector<bool> membership(int64_t V, const std::vector<int>& ids) {
 }
 
 const char* kMethods[] = {"avatar", "smplx", "scan-points"};
-const char* kRegions[] = {"all", "hands", "face"};
 
 }  // namespace
 
@@ -78,11 +78,15 @@ EvalReport evaluate_avatar(const CompositeAvatar& avatar, const body::SmplxModel
     const eval::SampleMask hand_mask = eval::nearest_vertex_mask(body_mesh.vertices, hands);
     const eval::SampleMask face_mask = eval::nearest_vertex_mask(body_mesh.vertices, face);
     for (const auto& [method, mesh_time] : methods) {
-      report.rows.push_back({name, method, "all", eval::compare_meshes(mesh_time.first, gt, options.metrics), mesh_time.second});
+      const Mesh& m = mesh_time.first;
+      const std::array<int64_t, 3> pieces{eval::detached_pieces(m), eval::detached_pieces(m, &hand_mask),
+                                          eval::detached_pieces(m, &face_mask)};
+      report.rows.push_back({name, method, "all", eval::compare_meshes(mesh_time.first, gt, options.metrics),
+                             mesh_time.second, pieces[0]});
       report.rows.push_back({name, method, "hands", eval::compare_meshes(mesh_time.first, gt, options.metrics, &hand_mask),
-                             mesh_time.second});
+                             mesh_time.second, pieces[1]});
       report.rows.push_back({name, method, "face", eval::compare_meshes(mesh_time.first, gt, options.metrics, &face_mask),
-                             mesh_time.second});
+                             mesh_time.second, pieces[2]});
     }
     const auto& all = report.rows[report.rows.size() - 3 * methods.size()].metrics;
     progress.tick(1, fmt::format("{} CD {:.2f} mm NC {:.3f}", name, all.cd_mm, all.nc));
@@ -95,8 +99,8 @@ EvalReport evaluate_avatar(const CompositeAvatar& avatar, const body::SmplxModel
 std::string mean_table_markdown(const std::vector<EvalRow>& rows, double train_seconds) {
   std::string md =
       "| method | CD all (mm) | CD-MAX all (mm) | NC all | IoU all | bbox-IoU all | CD hands (mm) | CD-MAX hands (mm) | "
-      "NC hands | IoU hands | CD face (mm) | NC face | inference (s/frame) |\n"
-      "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+      "NC hands | IoU hands | CD face (mm) | NC face | detached pieces all / hands (per frame) | inference (s/frame) |\n"
+      "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
   for (const char* method : kMethods) {
     std::map<std::string, std::vector<const EvalRow*>> by_region;
     for (const auto& r : rows)
@@ -108,16 +112,22 @@ std::string mean_table_markdown(const std::vector<EvalRow>& rows, double train_s
       for (const auto* r : v) s += r->metrics.*field;
       return v.empty() ? 0.0 : s / v.size();
     };
+    auto mean_pieces = [&](const char* region) {
+      const auto& v = by_region[region];
+      double s = 0;
+      for (const auto* r : v) s += static_cast<double>(r->detached);
+      return v.empty() ? 0.0 : s / v.size();
+    };
     double secs = 0;
     for (const auto* r : by_region["all"]) secs += r->seconds;
     secs /= by_region["all"].size();
-    md += fmt::format("| {} | {:.2f} | {:.2f} | {:.4f} | {:.4f} | {:.4f} | {:.2f} | {:.2f} | {:.4f} | {:.4f} | {:.2f} | {:.4f} | {:.3f} |\n",
+    md += fmt::format("| {} | {:.2f} | {:.2f} | {:.4f} | {:.4f} | {:.4f} | {:.2f} | {:.2f} | {:.4f} | {:.4f} | {:.2f} | {:.4f} | {:.2f} / {:.2f} | {:.3f} |\n",
                       method, mean("all", &eval::SurfaceMetrics::cd_mm), mean("all", &eval::SurfaceMetrics::cd_max_mm),
                       mean("all", &eval::SurfaceMetrics::nc), mean("all", &eval::SurfaceMetrics::iou),
                       mean("all", &eval::SurfaceMetrics::bbox_iou), mean("hands", &eval::SurfaceMetrics::cd_mm),
                       mean("hands", &eval::SurfaceMetrics::cd_max_mm), mean("hands", &eval::SurfaceMetrics::nc),
                       mean("hands", &eval::SurfaceMetrics::iou), mean("face", &eval::SurfaceMetrics::cd_mm),
-                      mean("face", &eval::SurfaceMetrics::nc), secs);
+                      mean("face", &eval::SurfaceMetrics::nc), mean_pieces("all"), mean_pieces("hands"), secs);
   }
   md += fmt::format("\nFrames: {}. Training time of the avatar: {}. IoU is volumetric (dense grid); bbox-IoU is the "
                     "axis-aligned bounding-box IoU that the authors' code reports as \"IoU\". avatar = ours; smplx = the "
@@ -138,7 +148,7 @@ Json eval_report_json(const EvalReport& report) {
     const auto& m = r.metrics;
     rows.push_back({{"frame", r.frame}, {"method", r.method}, {"region", r.region}, {"cd_mm", m.cd_mm},
                     {"cd_max_mm", m.cd_max_mm}, {"nc", m.nc}, {"iou", m.iou}, {"bbox_iou", m.bbox_iou},
-                    {"seconds", r.seconds}, {"iou_cells", m.iou_cells}});
+                    {"seconds", r.seconds}, {"iou_cells", m.iou_cells}, {"detached", r.detached}});
   }
   return Json{{"rows", rows}, {"train_seconds", report.train_seconds}};
 }
@@ -162,6 +172,7 @@ std::vector<EvalRow> eval_rows_from_json(const Json& rows, const std::string& wh
     r.metrics.bbox_iou = get("bbox_iou").get<double>();
     r.metrics.iou_cells = get("iou_cells").get<int64_t>();
     r.seconds = get("seconds").get<double>();
+    r.detached = get("detached").get<int64_t>();
     out.push_back(std::move(r));
   }
   return out;
@@ -169,11 +180,11 @@ std::vector<EvalRow> eval_rows_from_json(const Json& rows, const std::string& wh
 
 void write_eval_report(const EvalReport& report, const fs::path& out) {
   ensure_writable_dir(out);
-  std::string csv = "frame,method,region,cd_mm,cd_max_mm,nc,iou,bbox_iou,seconds\n";
+  std::string csv = "frame,method,region,cd_mm,cd_max_mm,nc,iou,bbox_iou,seconds,detached\n";
   for (const auto& r : report.rows) {
     const auto& m = r.metrics;
-    csv += fmt::format("{},{},{},{:.4f},{:.4f},{:.5f},{:.5f},{:.5f},{:.4f}\n", r.frame, r.method, r.region, m.cd_mm,
-                       m.cd_max_mm, m.nc, m.iou, m.bbox_iou, r.seconds);
+    csv += fmt::format("{},{},{},{:.4f},{:.4f},{:.5f},{:.5f},{:.5f},{:.4f},{}\n", r.frame, r.method, r.region, m.cd_mm,
+                       m.cd_max_mm, m.nc, m.iou, m.bbox_iou, r.seconds, r.detached);
   }
   write_text_atomic(out / "per_frame.csv", csv);
   write_json_file(out / "metrics.json", eval_report_json(report));

@@ -118,6 +118,7 @@ class Trainer {
                  int64_t step);
   void broadcast_state(const std::string& what);
   bool lead() const { return group_->lead(); }
+  void prepare_hand_regularisers();
   torch::Tensor lbs_reg_loss();
   torch::Tensor garment_surface_loss(const geometry::SurfaceSamples& ts, const torch::Tensor& x,
                                      const torch::Tensor& posed);
@@ -147,6 +148,8 @@ class Trainer {
   std::vector<int> vertex_regions_;
   std::array<float, 5> region_w_{}, region_n_{};
   std::array<float, data::kNumRegions> region_density_{};  // sampling weight per region (hand_density)
+  torch::Tensor lbs_vertex_w_;               // [V] LBS-regulariser weight per model vertex (hand_lbs_reg); undefined: 1
+  std::vector<float> template_offset_w_;     // [F] offset-regulariser weight per template-scan face (hand_offset_reg)
   const std::vector<float>& template_face_weights() const { return frames_[o_.template_frame].face_weights; }
   GarmentPrior garment_;  // extra points where the template scan is far from the body (may be empty)
 
@@ -270,6 +273,7 @@ void Trainer::prepare() {
     frames_.push_back(std::move(d));
   }
   template_scan_ = frames_[o_.template_frame].scan;
+  prepare_hand_regularisers();
   if (o_.garment_density > 0) {
     GarmentOptions go;
     go.density = o_.garment_density;
@@ -335,11 +339,36 @@ ScanBatch Trainer::sample_scans(const std::vector<int>& frames, int64_t m, uint6
   return b;
 }
 
+// Per-vertex and per-face weights of the hands in the two regularisers (hand_lbs_reg,
+// hand_offset_reg). A template-scan face is on a hand when the majority of its corners' nearest
+// posed body vertices are, the rule the hand_density sampling uses.
+void Trainer::prepare_hand_regularisers() {
+  for (const auto& [name, v] : {std::pair{"hand_lbs_reg", o_.hand_lbs_reg}, std::pair{"hand_offset_reg", o_.hand_offset_reg}})
+    SPA_CHECK(std::isfinite(v) && v >= 0, "{} = {} must be a finite number >= 0", name, v);
+  auto on_hand = [](int r) { return r == data::LeftHand || r == data::RightHand; };
+  if (o_.hand_lbs_reg != 1.0) {
+    lbs_vertex_w_ = torch::ones({static_cast<int64_t>(vertex_regions_.size())});
+    auto a = lbs_vertex_w_.accessor<float, 1>();
+    for (size_t v = 0; v < vertex_regions_.size(); ++v)
+      if (on_hand(vertex_regions_[v])) a[static_cast<int64_t>(v)] = static_cast<float>(o_.hand_lbs_reg);
+  }
+  if (o_.hand_offset_reg != 1.0) {
+    const auto& t = frames_[o_.template_frame];
+    const VecXi vr = data::region_labels(template_scan_.vertices, t.smplx, vertex_regions_);
+    const auto fr = data::majority_face_labels(template_scan_.faces, vr.data(), vr.size(), data::kNumRegions,
+                                               "hand_offset_reg");
+    template_offset_w_.resize(fr.size());
+    for (size_t f = 0; f < fr.size(); ++f) template_offset_w_[f] = on_hand(fr[f]) ? static_cast<float>(o_.hand_offset_reg) : 1.0f;
+  }
+}
+
 // eq. (12), first term: LBSNet at the body model's vertices in the template pose vs the model's
-// own weights; squared error summed over bones, mean over vertices.
+// own weights; squared error summed over bones, mean over vertices (hand vertices weighted
+// hand_lbs_reg).
 torch::Tensor Trainer::lbs_reg_loss() {
   auto w = lbs_->forward(smplx_template_.unsqueeze(0))[0];  // [V,J]
-  auto loss = (w - smplx_weights_).pow(2).sum(-1).mean();
+  auto e = (w - smplx_weights_).pow(2).sum(-1);            // [V]
+  auto loss = lbs_vertex_w_.defined() ? (e * lbs_vertex_w_).mean() : e.mean();
   if (garment_.size() == 0) return loss;
   // The same at the garment points against the diffused weights, so LBSNet blends the thighs there.
   auto wg = lbs_->forward(garment_.positions.unsqueeze(0))[0];  // [G,J]
@@ -472,7 +501,13 @@ LossRow Trainer::step_geometry(torch::optim::Optimizer& opt, int64_t step) {
     total = total + r * (ref ? L.ref_lbs_reg : L.w_reg);
   }
   if (L.offset_reg) {
-    auto r = d.offset.pow(2).sum(-1).mean();
+    auto o2 = d.offset.pow(2).sum(-1);  // [B,N]
+    if (!template_offset_w_.empty()) {
+      std::vector<float> w(static_cast<size_t>(N));
+      for (int64_t i = 0; i < N; ++i) w[static_cast<size_t>(i)] = template_offset_w_[static_cast<size_t>(ts.face_ids[i])];
+      o2 = o2 * torch::tensor(w).unsqueeze(0);
+    }
+    auto r = o2.mean();
     row["offset_reg"] = r.item<double>();
     total = total + r * (ref ? L.ref_offset_reg : L.w_reg);
   }

@@ -3,6 +3,7 @@
 #pragma once
 #include <cstdint>
 #include <string>
+#include <vector>
 
 #include "spa/core/mesh.h"
 
@@ -28,6 +29,10 @@ struct TopologyReport {
 // vertices [V,3], faces [F,3].
 TopologyReport check_topology(const MatX3f& vertices, const MatX3i& faces);
 inline TopologyReport check_topology(const Mesh& m) { return check_topology(m.vertices, m.faces); }
+
+// Face-connected component of every face [F], numbered 0.. in order of first appearance.
+// faces [F,3] indices into num_vertices vertices.
+std::vector<int> face_components(const MatX3i& faces, int64_t num_vertices);
 
 // Signed volume (divergence theorem); positive for an outward-oriented closed mesh.
 double signed_volume(const MatX3f& vertices, const MatX3i& faces);

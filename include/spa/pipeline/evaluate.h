@@ -32,6 +32,9 @@ struct EvalRow {
   std::string frame, method, region;  // method: avatar | smplx | scan-points; region: all | hands | face
   eval::SurfaceMetrics metrics;
   double seconds = 0;                 // inference time of the method for this frame (pose + mesh + colour)
+  // Pieces of the method's mesh apart from its largest (by area) that lie in the region (most of
+  // their area's face centres inside the region's mask; all: every one): a detached finger is one.
+  int64_t detached = 0;
 };
 
 struct EvalReport {

@@ -84,6 +84,11 @@ struct TrainOptions {
   // points and of every scan sample (1 = the paper's uniform sampling; X-Avatar samples hands
   // densely too). Hands are ~3 % of the body's area, so at 8,192 points each hand has ~120.
   double hand_density = 1.0;
+  // Bare hands as exact as the body model's: the hands' share of the LBS regulariser (body-model
+  // vertices on the hands vs the model's weights) and of the offset regulariser (template samples
+  // on the hands) is multiplied by these, so hand points keep the body model's skinning and stay
+  // on its hand surface (1 = the paper's uniform terms; raise only for subjects without gloves).
+  double hand_lbs_reg = 1.0, hand_offset_reg = 1.0;
   // Garment points (train/garment_prior.h, issue #21): where the template scan is farther than
   // garment_distance from the body, garment_density x the body's point density of extra points,
   // seeded on the scan (0 = none, the paper's avatar). Their skinning target is the body's weights
