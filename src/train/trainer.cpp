@@ -10,6 +10,7 @@
 #include <unistd.h>
 
 #include "spa/nn/module_io.h"
+#include "spa/avatar/body_skinning.h"
 #include "spa/avatar/pose_avatar.h"
 #include "spa/avatar/semantic_samples.h"
 #include "spa/avatar/skinning.h"
@@ -118,7 +119,7 @@ class Trainer {
                  int64_t step);
   void broadcast_state(const std::string& what);
   bool lead() const { return group_->lead(); }
-  void prepare_hand_regularisers();
+  void prepare_hand_priors();
   torch::Tensor lbs_reg_loss();
   torch::Tensor garment_surface_loss(const geometry::SurfaceSamples& ts, const torch::Tensor& x,
                                      const torch::Tensor& posed);
@@ -150,6 +151,11 @@ class Trainer {
   std::array<float, data::kNumRegions> region_density_{};  // sampling weight per region (hand_density)
   torch::Tensor lbs_vertex_w_;               // [V] LBS-regulariser weight per model vertex (hand_lbs_reg); undefined: 1
   std::vector<float> template_offset_w_;     // [F] offset-regulariser weight per template-scan face (hand_offset_reg)
+  // hand_skinning "body": the body model's weights at the template scan's vertices (from the
+  // closest point of the posed template body) and which template-scan faces are on a hand.
+  torch::Tensor template_vertex_weights_;    // [Vs,J]
+  std::vector<uint8_t> template_hand_face_;  // [Fs]
+  avatar::FixedSkinning semantic_skinning_;  // the same for the avatar's points (from their body faces)
   const std::vector<float>& template_face_weights() const { return frames_[o_.template_frame].face_weights; }
   GarmentPrior garment_;  // extra points where the template scan is far from the body (may be empty)
 
@@ -273,7 +279,7 @@ void Trainer::prepare() {
     frames_.push_back(std::move(d));
   }
   template_scan_ = frames_[o_.template_frame].scan;
-  prepare_hand_regularisers();
+  prepare_hand_priors();
   if (o_.garment_density > 0) {
     GarmentOptions go;
     go.density = o_.garment_density;
@@ -339,13 +345,25 @@ ScanBatch Trainer::sample_scans(const std::vector<int>& frames, int64_t m, uint6
   return b;
 }
 
-// Per-vertex and per-face weights of the hands in the two regularisers (hand_lbs_reg,
+// The hands' skinning (hand_skinning) and their weights in the two regularisers (hand_lbs_reg,
 // hand_offset_reg). A template-scan face is on a hand when the majority of its corners' nearest
 // posed body vertices are, the rule the hand_density sampling uses.
-void Trainer::prepare_hand_regularisers() {
+void Trainer::prepare_hand_priors() {
   for (const auto& [name, v] : {std::pair{"hand_lbs_reg", o_.hand_lbs_reg}, std::pair{"hand_offset_reg", o_.hand_offset_reg}})
     SPA_CHECK(std::isfinite(v) && v >= 0, "{} = {} must be a finite number >= 0", name, v);
+  SPA_CHECK(o_.hand_skinning == "lbsnet" || o_.hand_skinning == "body",
+            "hand_skinning = '{}': valid values are 'lbsnet' (the paper) and 'body' (the body model's weights on the hands)",
+            o_.hand_skinning);
   auto on_hand = [](int r) { return r == data::LeftHand || r == data::RightHand; };
+  const auto& t = frames_[o_.template_frame];
+  if (o_.hand_skinning == "body") {
+    template_vertex_weights_ = avatar::closest_body_weights(template_scan_.vertices, t.smplx, model_);
+    const VecXi vr = data::region_labels(template_scan_.vertices, t.smplx, vertex_regions_);
+    const auto fr = data::majority_face_labels(template_scan_.faces, vr.data(), vr.size(), data::kNumRegions,
+                                               "hand_skinning");
+    template_hand_face_.resize(fr.size());
+    for (size_t f = 0; f < fr.size(); ++f) template_hand_face_[f] = on_hand(fr[f]);
+  }
   if (o_.hand_lbs_reg != 1.0) {
     lbs_vertex_w_ = torch::ones({static_cast<int64_t>(vertex_regions_.size())});
     auto a = lbs_vertex_w_.accessor<float, 1>();
@@ -353,7 +371,6 @@ void Trainer::prepare_hand_regularisers() {
       if (on_hand(vertex_regions_[v])) a[static_cast<int64_t>(v)] = static_cast<float>(o_.hand_lbs_reg);
   }
   if (o_.hand_offset_reg != 1.0) {
-    const auto& t = frames_[o_.template_frame];
     const VecXi vr = data::region_labels(template_scan_.vertices, t.smplx, vertex_regions_);
     const auto fr = data::majority_face_labels(template_scan_.faces, vr.data(), vr.size(), data::kNumRegions,
                                                "hand_offset_reg");
@@ -456,6 +473,12 @@ LossRow Trainer::step_geometry(torch::optim::Optimizer& opt, int64_t step) {
   const bool stage1 = step < o_.stage1_steps;
   dopt.lbs_at_undeformed = stage1;
   dopt.detach_weights = stage1;
+  if (template_vertex_weights_.defined()) {
+    const auto fs = avatar::interpolate_skinning(template_vertex_weights_, template_scan_.faces, template_hand_face_,
+                                                 ts.face_ids, ts.barycentrics);
+    dopt.fixed_weights = fs.weights;
+    dopt.fixed_mask = fs.mask;
+  }
   opt.zero_grad();
   auto d = avatar::deform_points(delta_, lbs_, x, n, cond, bone, dopt);
 
@@ -617,6 +640,8 @@ void Trainer::begin_stage(int stage) {
       semantic_.positions = torch::cat({semantic_.positions, garment_.positions});
     }
     sem_points_ = semantic_.positions.clone().set_requires_grad(true);
+    if (o_.hand_skinning == "body")
+      semantic_skinning_ = avatar::hand_skinning_of_points(model_, semantic_.face_ids, semantic_.barycentrics);
   }
   if (stage == kAutoencoder && !color_pool_.defined()) {
     std::vector<torch::Tensor> pool;
@@ -635,9 +660,14 @@ void Trainer::begin_stage(int stage) {
     }
     // The networks are frozen from here on: pose the semantic points to every frame once.
     std::vector<torch::Tensor> posed;
+    avatar::DeformOptions dopt;
+    if (!semantic_skinning_.empty()) {
+      dopt.fixed_weights = semantic_skinning_.weights;
+      dopt.fixed_mask = semantic_skinning_.mask;
+    }
     for (const auto& f : frames_) {
       auto d = avatar::deform_points(delta_, lbs_, sem_points_.detach(), sem_normals_, f.cond.unsqueeze(0),
-                                     f.bones.unsqueeze(0));
+                                     f.bones.unsqueeze(0), dopt);
       posed.push_back(d.points[0]);
     }
     posed_cache_ = torch::stack(posed);

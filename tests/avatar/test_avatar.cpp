@@ -4,12 +4,15 @@
 #include <gtest/gtest.h>
 
 #include "spa/avatar/avatar.h"
+#include "spa/avatar/body_skinning.h"
 #include "spa/avatar/pose_avatar.h"
 #include "spa/avatar/semantic_samples.h"
 #include "spa/avatar/skinning.h"
 #include "spa/body/parts.h"
 #include "spa/synth/synthetic_model.h"
 #include "spa/core/error.h"
+#include "spa/core/torch_eigen.h"
+#include "spa/geometry/closest_point.h"
 #include "spa/io/npz.h"
 #include "test_util.h"
 
@@ -173,6 +176,93 @@ TEST(PoseAvatar, ZeroNetworksAtTemplatePoseGiveTheTemplate) {
   a.A_template = subject_bone_transforms(model(), p, a.mean_betas)[0];
   auto posed = pose_avatar(a, model(), p);
   EXPECT_LT(max_abs(posed.points[0] - p.transl, a.points), 1e-5);
+}
+
+// hand_skinning "body" (issue #16): with DeltaNet at zero, the avatar's hand points posed to any
+// pose lie on the posed body model (up to LBS's second-order term inside a face, well under
+// 0.1 mm); LBSNet's random weights put them centimetres off; the other points are unchanged.
+TEST(PoseAvatar, BodyHandSkinningPutsHandPointsOnThePosedBody) {
+  auto a = make_avatar(3000, 8);
+  {
+    torch::NoGradGuard ng;
+    for (auto& kv : a.delta_net->named_parameters())
+      if (kv.key().find("weight_v") == std::string::npos) kv.value().zero_();
+  }
+  auto p = random_pose(1, 9);
+  p.betas.zero_();  // the avatar's mean shape
+  auto rest = body::SmplxParams::zeros(1, model().num_betas(), model().num_expression());
+  a.A_template = subject_bone_transforms(model(), rest, a.mean_betas)[0];
+  {
+    // The template points where training puts them: on the body in the template pose (which
+    // curls the fingers by the hand mean).
+    body::SmplxForwardOptions no_correctives;
+    no_correctives.pose_correctives = false;
+    const auto tv = model().forward(rest, no_correctives).vertices[0];
+    const auto corners = model().faces().index_select(0, a.face_ids);  // [N,3]
+    a.points = (tv.index_select(0, corners.reshape({-1})).reshape({-1, 3, 3}) * a.barycentrics.unsqueeze(-1)).sum(1);
+  }
+  const auto lbsnet = pose_avatar(a, model(), p);
+  a.config["hand_skinning"] = "body";
+  ASSERT_TRUE(a.body_hand_skinning());
+  const auto body = pose_avatar(a, model(), p);
+
+  body::SmplxForwardOptions fo;
+  fo.pose_correctives = false;  // the avatar's skinning has none
+  const auto posed_body = model().forward(p, fo);
+  const geometry::ClosestPointQuery surface(to_matx3f(posed_body.vertices[0]), to_matx3i(model().faces()));
+  const auto fixed = hand_skinning_of_points(model(), a.face_ids, a.barycentrics);
+  int64_t hands = 0;
+  double worst_body = 0, sum_body = 0, mean_lbsnet = 0;
+  for (int64_t i = 0; i < a.num_points(); ++i) {
+    const Eigen::Vector3f q(body.points[0][i][0].item<float>(), body.points[0][i][1].item<float>(),
+                            body.points[0][i][2].item<float>());
+    if (fixed.mask[i].item<float>() > 0) {
+      ++hands;
+      const double dq = surface.query(q).distance;
+      worst_body = std::max(worst_body, dq);
+      sum_body += dq;
+      const Eigen::Vector3f r(lbsnet.points[0][i][0].item<float>(), lbsnet.points[0][i][1].item<float>(),
+                              lbsnet.points[0][i][2].item<float>());
+      mean_lbsnet += surface.query(r).distance;
+    } else {
+      EXPECT_LT(max_abs(body.points[0][i], lbsnet.points[0][i]), 1e-6) << "point " << i << " is not on a hand";
+    }
+  }
+  ASSERT_GT(hands, 100);  // the synthetic model's hands are about a quarter of its vertices
+  // Skinning a point inside a face with the face's interpolated weights differs from
+  // interpolating the skinned corners by a second-order term: about 1 mm at a knuckle bent by
+  // this random pose, 0.06 mm on average (measured).
+  EXPECT_LT(worst_body, 2e-3);
+  EXPECT_LT(sum_body / hands, 1e-4);
+  EXPECT_GT(mean_lbsnet / hands, 1e-2);
+}
+
+TEST(BodySkinning, InterpolatesOnlyOnSelectedFacesAndClosestWeightsAreExactAtVertices) {
+  MatX3i faces(2, 3);
+  faces << 0, 1, 2, 1, 3, 2;
+  const auto W = torch::tensor({{1.f, 0.f}, {0.f, 1.f}, {0.5f, 0.5f}, {0.f, 1.f}});
+  VecXi ids(3);
+  ids << 0, 1, -1;
+  MatX3f bary(3, 3);
+  bary << 0.5f, 0.5f, 0.f, 0.2f, 0.3f, 0.5f, 1.f, 0.f, 0.f;
+  const auto s = interpolate_skinning(W, faces, {1, 0}, ids, bary);
+  EXPECT_FLOAT_EQ(s.mask[0].item<float>(), 1.f);
+  EXPECT_FLOAT_EQ(s.mask[1].item<float>(), 0.f);  // face 1 not selected
+  EXPECT_FLOAT_EQ(s.mask[2].item<float>(), 0.f);  // on no face
+  EXPECT_FLOAT_EQ(s.weights[0][0].item<float>(), 0.5f);
+  EXPECT_FLOAT_EQ(s.weights[0][1].item<float>(), 0.5f);
+  ids << 0, 2, 0;
+  EXPECT_THROW(interpolate_skinning(W, faces, {1, 1}, ids, bary), Error);
+
+  // At the body's own vertices the closest point is the vertex: its weights come back, but for
+  // the 4 % of the synthetic model's vertices that share their position with another vertex (the
+  // fingers' seams), which may return the other's (weights 0.01-0.1 apart).
+  const MatX3f v = to_matx3f(model().v_template());
+  const auto w = closest_body_weights(v, v, model());
+  const auto err = (w - model().lbs_weights().to(torch::kFloat32)).abs().amax(1);
+  EXPECT_LT(err.gt(1e-4).sum().item<int64_t>(), v.rows() / 20) << "of " << v.rows();
+  EXPECT_LT(err.median().item<float>(), 1e-6);
+  EXPECT_LT(err.max().item<float>(), 0.15);
 }
 
 TEST(SemanticSamples, DeterministicLabelledAndOnTheSurface) {

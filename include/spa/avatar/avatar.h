@@ -86,6 +86,9 @@ class Avatar {
   Provenance provenance;
 
   int64_t num_points() const { return points.defined() ? points.size(0) : 0; }
+  // Its training config's hand_skinning is "body": hand points take the body model's weights
+  // (body_skinning.h); absent in older avatars (LBSNet everywhere).
+  bool body_hand_skinning() const { return config.is_object() && config.value("hand_skinning", "lbsnet") == "body"; }
   // Throws if shapes disagree with each other (used before save and after load).
   void validate(const std::string& what) const;
   // Writes the folder (see the file comment). Creates it if needed; other files in it are kept.

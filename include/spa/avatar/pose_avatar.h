@@ -25,13 +25,16 @@ struct DeformOptions {
   bool lbs_at_undeformed = false;
   bool detach_weights = false;
   bool use_delta = true;  // false: skip DeltaNet (offset 0, no normal rotation)
+  // Optional fixed skinning (body_skinning.h): where fixed_mask [N] is 1 the point is skinned with
+  // fixed_weights [N,J] instead of LBSNet's (hand_skinning "body"). Undefined: LBSNet everywhere.
+  torch::Tensor fixed_weights, fixed_mask;
 };
 
 struct Deformed {
   torch::Tensor offset;     // [B,N,3] DeltaNet offset (zeros when use_delta is false)
   torch::Tensor canonical;  // [B,N,3] x_c = x + offset
   torch::Tensor canonical_normals;  // [B,N,3] n_c = R(rotation) n
-  torch::Tensor weights;    // [B,N,J] LBSNet skinning weights
+  torch::Tensor weights;    // [B,N,J] skinning weights (LBSNet's, or the fixed ones where fixed_mask is 1)
   torch::Tensor points;     // [B,N,3] posed
   torch::Tensor normals;    // [B,N,3] posed, unit
 };

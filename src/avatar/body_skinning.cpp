@@ -1,0 +1,97 @@
+#include "spa/avatar/body_skinning.h"
+
+#include <Eigen/Geometry>
+
+#include <algorithm>
+
+#include "spa/core/error.h"
+#include "spa/core/torch_eigen.h"
+#include "spa/data/regions.h"
+#include "spa/geometry/closest_point.h"
+
+namespace spa::avatar {
+
+std::vector<uint8_t> hand_faces(const body::SmplxModel& model) {
+  const std::vector<int> vr = data::smplx_vertex_regions(model);
+  const MatX3i faces = to_matx3i(model.faces());
+  const auto fr = data::majority_face_labels(faces, vr.data(), static_cast<int64_t>(vr.size()), data::kNumRegions,
+                                             "hand_faces");
+  std::vector<uint8_t> on(fr.size());
+  for (size_t f = 0; f < fr.size(); ++f) on[f] = fr[f] == data::LeftHand || fr[f] == data::RightHand;
+  return on;
+}
+
+FixedSkinning interpolate_skinning(const torch::Tensor& vertex_weights, const MatX3i& faces,
+                                   const std::vector<uint8_t>& face_on, const VecXi& face_ids,
+                                   const MatX3f& barycentrics) {
+  const int64_t N = face_ids.size(), V = vertex_weights.size(0), J = vertex_weights.size(1);
+  SPA_CHECK(barycentrics.rows() == N, "interpolate_skinning: {} face ids but {} barycentrics", N, barycentrics.rows());
+  SPA_CHECK(static_cast<int64_t>(face_on.size()) == faces.rows(), "interpolate_skinning: {} face flags for {} faces",
+            face_on.size(), faces.rows());
+  const torch::Tensor W = vertex_weights.to(torch::kFloat32).contiguous();
+  const float* w = W.data_ptr<float>();
+  FixedSkinning s;
+  s.weights = torch::zeros({N, J});
+  s.mask = torch::zeros({N});
+  float* out = s.weights.data_ptr<float>();
+  float* m = s.mask.data_ptr<float>();
+  for (int64_t i = 0; i < N; ++i) {
+    const int f = face_ids[i];
+    if (f < 0) continue;
+    SPA_CHECK(f < faces.rows(), "interpolate_skinning: face id {} of point {} is outside [0, {})", f, i, faces.rows());
+    if (!face_on[static_cast<size_t>(f)]) continue;
+    m[i] = 1.0f;
+    for (int k = 0; k < 3; ++k) {
+      const int v = faces(f, k);
+      SPA_CHECK(v >= 0 && v < V, "interpolate_skinning: face {} has vertex {} outside [0, {})", f, v, V);
+      const float b = barycentrics(i, k);
+      for (int64_t j = 0; j < J; ++j) out[i * J + j] += b * w[v * J + j];
+    }
+  }
+  return s;
+}
+
+FixedSkinning hand_skinning_of_points(const body::SmplxModel& model, const torch::Tensor& face_ids,
+                                      const torch::Tensor& barycentrics) {
+  const torch::Tensor fi = face_ids.to(torch::kCPU, torch::kInt32).contiguous();
+  const VecXi ids = Eigen::Map<const VecXi>(fi.data_ptr<int32_t>(), fi.size(0));
+  return interpolate_skinning(model.lbs_weights(), to_matx3i(model.faces()), hand_faces(model), ids,
+                              to_matx3f(barycentrics.to(torch::kCPU, torch::kFloat32)));
+}
+
+torch::Tensor closest_body_weights(const MatX3f& vertices, const MatX3f& body_vertices, const body::SmplxModel& model) {
+  const MatX3i faces = to_matx3i(model.faces());
+  const geometry::ClosestPointQuery query(body_vertices, faces);
+  const auto hits = query.query_all(vertices);
+  const int64_t N = vertices.rows();
+  VecXi ids(N);
+  MatX3f bary(N, 3);
+  for (int64_t i = 0; i < N; ++i) {
+    const auto& h = hits[static_cast<size_t>(i)];
+    ids[i] = static_cast<int>(h.face);
+    // Barycentrics of the closest point in its triangle (area ratios, clamped); a triangle with
+    // (almost) no area, e.g. a collapsed fingertip cap, gives its nearest corner.
+    const Eigen::Vector3f a = body_vertices.row(faces(h.face, 0)), b = body_vertices.row(faces(h.face, 1)),
+                          c = body_vertices.row(faces(h.face, 2));
+    const Eigen::Vector3f n = (b - a).cross(c - a);
+    const float nn = n.squaredNorm();
+    const float longest = std::max({(b - a).squaredNorm(), (c - b).squaredNorm(), (a - c).squaredNorm()});
+    Eigen::Vector3f l = Eigen::Vector3f::Zero();
+    if (!(nn > 1e-6f * longest * longest)) {
+      const float d[3] = {(h.point - a).squaredNorm(), (h.point - b).squaredNorm(), (h.point - c).squaredNorm()};
+      l[static_cast<int>(std::min_element(d, d + 3) - d)] = 1.0f;
+    } else {
+      l[0] = (c - b).cross(h.point - b).dot(n) / nn;
+      l[1] = (a - c).cross(h.point - c).dot(n) / nn;
+      l[2] = 1.0f - l[0] - l[1];
+      l = l.cwiseMax(0.0f);
+      l /= std::max(l.sum(), 1e-12f);
+    }
+    bary.row(i) = l.transpose();
+  }
+  return interpolate_skinning(model.lbs_weights(), faces, std::vector<uint8_t>(static_cast<size_t>(faces.rows()), 1), ids,
+                              bary)
+      .weights;
+}
+
+}  // namespace spa::avatar
