@@ -1,5 +1,6 @@
 #include "spa/pipeline/export_avatar.h"
 
+#include "spa/avatar/body_skinning.h"
 #include "spa/avatar/pose_avatar.h"
 #include "spa/core/error.h"
 #include "spa/core/torch_eigen.h"
@@ -35,13 +36,23 @@ exporter::RiggedMesh avatar_rig(const CompositeAvatar& avatar, const body::Smplx
   torch::NoGradGuard no_grad;
   RestSurface rest = rest_surface(avatar, model, options);
 
-  // Skinning weights [N,J] of every point, from its geometry source's LBSNet at its template position.
+  // Skinning weights [N,J] of every point, from its geometry source's LBSNet at its template
+  // position, or the body model's on its hands when the source was trained with hand_skinning
+  // "body" (what pose_avatar uses).
   std::vector<torch::Tensor> w;
   for (const auto& c : avatar.components) {
     if (c.indices.numel() == 0) continue;
-    auto& net = const_cast<nn::LbsNet&>(c.geometry->lbs_net);  // forward is logically const
-    const auto pts = c.geometry->points.index_select(0, c.indices.to(c.geometry->points.device()));
-    w.push_back(net->forward(pts.unsqueeze(0))[0].to(torch::kCPU, torch::kFloat32));
+    const avatar::Avatar& g = *c.geometry;
+    auto& net = const_cast<nn::LbsNet&>(g.lbs_net);  // forward is logically const
+    const auto idx = c.indices.to(g.points.device());
+    auto wc = net->forward(g.points.index_select(0, idx).unsqueeze(0))[0].to(torch::kCPU, torch::kFloat32);
+    if (g.body_hand_skinning()) {
+      const auto fixed = avatar::hand_skinning_of_points(model, g.face_ids.index_select(0, idx),
+                                                         g.barycentrics.index_select(0, idx));
+      const auto m = fixed.mask.unsqueeze(-1);
+      wc = wc * (1 - m) + fixed.weights * m;
+    }
+    w.push_back(wc);
   }
   const auto weights = torch::cat(w).contiguous();  // [N,J]
   const int64_t J = weights.size(1);

@@ -4,6 +4,7 @@
 // input stops early with a clear message.
 #include <gtest/gtest.h>
 
+#include "spa/avatar/body_skinning.h"
 #include "spa/avatar/pose_avatar.h"
 #include "spa/body/parts.h"
 #include "spa/synth/synthetic_model.h"
@@ -12,6 +13,7 @@
 #include "spa/geometry/surface_sampling.h"
 #include "spa/synth/synthetic_subject.h"
 #include "spa/data/xhumans.h"
+#include "spa/geometry/closest_point.h"
 #include "spa/geometry/knn.h"
 #include "spa/io/npz.h"
 #include "spa/train/loss_log.h"
@@ -193,6 +195,58 @@ TEST(Train, BadInputStopsEarly) {
   o.template_frame = 1000;
   r.out = dir / "out2";
   EXPECT_THROW(train_avatar(world().model, r, o), Error);
+  // An unknown hand skinning, a negative hand regulariser weight: the message names the key.
+  o = tiny();
+  r.out = dir / "out3";
+  o.hand_skinning = "smplx";
+  try {
+    train_avatar(world().model, r, o);
+    ADD_FAILURE() << "hand_skinning 'smplx' was accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("hand_skinning = 'smplx'"), std::string::npos) << e.what();
+  }
+  o = tiny();
+  o.hand_offset_reg = -1;
+  EXPECT_THROW(train_avatar(world().model, r, o), Error);
+}
+
+// hand_skinning "body" with a strong hand offset regulariser (issue #16): on the tiny subject's
+// bare hands (the scan there is the posed body), the posed hand points stay closer to the posed
+// body than the default avatar's, whose LBSNet and DeltaNet move them.
+TEST(Train, BodyHandSkinningKeepsBareHandPointsOnTheBody) {
+  TempDir dir("train_hand_skinning");
+  auto o = tiny();
+  o.hand_skinning = "body";
+  o.hand_offset_reg = 1e5;
+  const auto r = train(dir / "avatar", o);
+  ASSERT_TRUE(r.completed);
+  const auto& a = r.avatar;
+  ASSERT_TRUE(a.body_hand_skinning());
+  EXPECT_EQ(avatar::Avatar::load(dir / "avatar").config.at("hand_skinning"), "body");
+  const auto& m = world().model;
+  const auto sub = data::open_xhumans(world().subject);
+  const auto hands = avatar::hand_skinning_of_points(m, a.face_ids, a.barycentrics).mask;
+  const auto hands_default =
+      avatar::hand_skinning_of_points(m, trained().avatar.face_ids, trained().avatar.barycentrics).mask;
+  ASSERT_GT(hands.sum().item<float>(), 50);
+  double ours = 0, theirs = 0;
+  for (size_t i = 0; i < 3; ++i) {
+    const auto f = data::load_frame(sub.train[i], m);
+    const geometry::ClosestPointQuery body(to_matx3f(m.forward(f.params).vertices[0]), to_matx3i(m.faces()));
+    auto mean_hand_distance = [&](const avatar::Avatar& av, const torch::Tensor& mask) {
+      const MatX3f p = to_matx3f(avatar::pose_avatar(av, m, f.params).points[0]);
+      double s = 0;
+      int64_t n = 0;
+      for (int64_t k = 0; k < p.rows(); ++k)
+        if (mask[k].item<float>() > 0) s += body.query(p.row(k).transpose()).distance, ++n;
+      return s / std::max<int64_t>(n, 1);
+    };
+    ours += mean_hand_distance(a, hands) / 3;
+    theirs += mean_hand_distance(trained().avatar, hands_default) / 3;
+  }
+  EXPECT_LT(ours, 0.8 * theirs) << "hand points to the posed body: " << ours * 1e3 << " mm with the body's skinning, "
+                                << theirs * 1e3 << " mm with LBSNet's";
+  EXPECT_LT(ours, 3e-3) << ours * 1e3 << " mm";
 }
 
 }  // namespace
