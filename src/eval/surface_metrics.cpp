@@ -2,7 +2,6 @@
 
 #include <ATen/Parallel.h>
 
-#include <algorithm>
 #include <memory>
 
 #include "spa/core/error.h"
@@ -10,7 +9,6 @@
 #include "spa/geometry/knn.h"
 #include "spa/geometry/surface_distance.h"
 #include "spa/geometry/surface_sampling.h"
-#include "spa/mesh/mesh_checks.h"
 
 namespace spa::eval {
 
@@ -85,25 +83,6 @@ SurfaceMetrics compare_meshes(const Mesh& pred, const Mesh& gt, const MetricOpti
   m.iou = v.iou;
   m.iou_cells = v.cells;
   return m;
-}
-
-int64_t detached_pieces(const Mesh& m, const SampleMask* mask) {
-  const std::vector<int> comp = mesh::face_components(m.faces, m.vertices.rows());
-  if (comp.empty()) return 0;
-  const int C = *std::max_element(comp.begin(), comp.end()) + 1;
-  std::vector<double> area(static_cast<size_t>(C), 0.0), inside(static_cast<size_t>(C), 0.0);
-  for (Eigen::Index f = 0; f < m.faces.rows(); ++f) {
-    const Eigen::Vector3f a = m.vertices.row(m.faces(f, 0)), b = m.vertices.row(m.faces(f, 1)),
-                          c = m.vertices.row(m.faces(f, 2));
-    const double A = 0.5 * static_cast<double>((b - a).cross(c - a).norm());
-    const size_t k = static_cast<size_t>(comp[static_cast<size_t>(f)]);
-    area[k] += A;
-    if (!mask || (*mask)(Eigen::Vector3f((a + b + c) / 3.0f))) inside[k] += A;
-  }
-  const size_t largest = static_cast<size_t>(std::max_element(area.begin(), area.end()) - area.begin());
-  int64_t n = 0;
-  for (size_t k = 0; k < area.size(); ++k) n += k != largest && inside[k] > 0.5 * area[k];
-  return n;
 }
 
 }  // namespace spa::eval

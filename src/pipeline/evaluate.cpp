@@ -10,6 +10,7 @@
 #include "spa/core/stopwatch.h"
 #include "spa/core/torch_eigen.h"
 #include "spa/geometry/surface_sampling.h"
+#include "spa/mesh/mesh_checks.h"
 
 namespace spa::pipeline {
 namespace {
@@ -79,8 +80,8 @@ EvalReport evaluate_avatar(const CompositeAvatar& avatar, const body::SmplxModel
     const eval::SampleMask face_mask = eval::nearest_vertex_mask(body_mesh.vertices, face);
     for (const auto& [method, mesh_time] : methods) {
       const Mesh& m = mesh_time.first;
-      const std::array<int64_t, 3> pieces{eval::detached_pieces(m), eval::detached_pieces(m, &hand_mask),
-                                          eval::detached_pieces(m, &face_mask)};
+      const std::array<int64_t, 3> pieces{mesh::detached_pieces(m), mesh::detached_pieces(m, hand_mask),
+                                          mesh::detached_pieces(m, face_mask)};
       report.rows.push_back({name, method, "all", eval::compare_meshes(mesh_time.first, gt, options.metrics),
                              mesh_time.second, pieces[0]});
       report.rows.push_back({name, method, "hands", eval::compare_meshes(mesh_time.first, gt, options.metrics, &hand_mask),

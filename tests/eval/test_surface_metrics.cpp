@@ -5,6 +5,7 @@
 #include "eval/shapes.h"
 #include "spa/core/error.h"
 #include "spa/eval/surface_metrics.h"
+#include "spa/mesh/mesh_checks.h"
 
 using namespace spa;
 using spa::test::make_box;
@@ -94,7 +95,7 @@ TEST(SurfaceMetrics, HandMaskSelectsTheRightSamples) {
   EXPECT_EQ(l.gt_samples + rr.gt_samples, 4000);
 }
 
-TEST(SurfaceMetrics, DetachedPiecesCountsWhatIsNotTheLargestPieceInTheRegion) {
+TEST(MeshChecks, DetachedPiecesCountsWhatIsNotTheLargestPieceInTheRegion) {
   // A body (big sphere at the origin), one small piece beside it in the "hand" region (x > 0.5)
   // and two in the other region; the body itself straddles both and never counts.
   Mesh m = test::concat(make_sphere(0.5f, {0, 0, 0}), make_sphere(0.02f, {0.8f, 0, 0}, 8, 16));
@@ -102,11 +103,11 @@ TEST(SurfaceMetrics, DetachedPiecesCountsWhatIsNotTheLargestPieceInTheRegion) {
   m = test::concat(m, make_sphere(0.03f, {-0.9f, 0.3f, 0}, 8, 16));
   const eval::SampleMask hand = [](const Eigen::Vector3f& p) { return p.x() > 0.5f; };
   const eval::SampleMask body = [](const Eigen::Vector3f& p) { return p.x() <= 0.5f; };
-  EXPECT_EQ(eval::detached_pieces(m), 3);
-  EXPECT_EQ(eval::detached_pieces(m, &hand), 1);
-  EXPECT_EQ(eval::detached_pieces(m, &body), 2);
-  EXPECT_EQ(eval::detached_pieces(make_sphere(0.5f)), 0);
-  EXPECT_EQ(eval::detached_pieces(Mesh{}), 0);
+  EXPECT_EQ(mesh::detached_pieces(m), 3);
+  EXPECT_EQ(mesh::detached_pieces(m, hand), 1);
+  EXPECT_EQ(mesh::detached_pieces(m, body), 2);
+  EXPECT_EQ(mesh::detached_pieces(make_sphere(0.5f)), 0);
+  EXPECT_EQ(mesh::detached_pieces(Mesh{}), 0);
 }
 
 TEST(SurfaceMetrics, BadInputsGiveClearErrors) {

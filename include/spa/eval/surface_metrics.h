@@ -45,8 +45,4 @@ SampleMask nearest_vertex_mask(const MatX3f& vertices, const std::vector<bool>& 
 SurfaceMetrics compare_meshes(const Mesh& pred, const Mesh& gt, const MetricOptions& options,
                               const SampleMask* mask = nullptr);
 
-// Pieces of the mesh apart from its largest (face-connected, by area) with most of their area
-// inside `mask` (judged at face centres; no mask: every piece). A floating finger is one.
-int64_t detached_pieces(const Mesh& mesh, const SampleMask* mask = nullptr);
-
 }  // namespace spa::eval

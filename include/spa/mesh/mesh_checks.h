@@ -1,7 +1,9 @@
 // Topology checks for triangle meshes, fast enough for 10^6 faces (Open3D's IsWatertight took
 // minutes on 340k faces, KERNELS.md). Shapes: V vertices, F faces.
 #pragma once
+#include <Eigen/Core>
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -33,6 +35,10 @@ inline TopologyReport check_topology(const Mesh& m) { return check_topology(m.ve
 // Face-connected component of every face [F], numbered 0.. in order of first appearance.
 // faces [F,3] indices into num_vertices vertices.
 std::vector<int> face_components(const MatX3i& faces, int64_t num_vertices);
+
+// Pieces of the mesh apart from its largest (face-connected, by area) with most of their area
+// inside `region` (judged at face centres; empty: every piece). A floating finger is one.
+int64_t detached_pieces(const Mesh& mesh, const std::function<bool(const Eigen::Vector3f&)>& region = {});
 
 // Signed volume (divergence theorem); positive for an outward-oriented closed mesh.
 double signed_volume(const MatX3f& vertices, const MatX3i& faces);
