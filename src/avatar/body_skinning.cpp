@@ -4,6 +4,7 @@
 
 #include <algorithm>
 
+#include "spa/avatar/shape_str.h"
 #include "spa/core/error.h"
 #include "spa/core/torch_eigen.h"
 #include "spa/data/regions.h"
@@ -11,14 +12,29 @@
 
 namespace spa::avatar {
 
+torch::Tensor FixedSkinning::blend(const torch::Tensor& lbs_weights) const {
+  SPA_CHECK(!empty() && lbs_weights.dim() >= 2 && weights.dim() == 2 && mask.dim() == 1 &&
+                weights.size(0) == mask.size(0) && lbs_weights.size(-2) == mask.size(0) &&
+                lbs_weights.size(-1) == weights.size(1),
+            "fixed skinning {} / {} for LBSNet weights {}", empty() ? "undefined" : shape_str(mask.sizes()),
+            weights.defined() ? shape_str(weights.sizes()) : "undefined", shape_str(lbs_weights.sizes()));
+  const auto m = mask.unsqueeze(-1);  // [N,1]
+  return lbs_weights * (1 - m) + weights * m;
+}
+
+FixedSkinning FixedSkinning::slice(int64_t begin, int64_t end) const {
+  if (empty()) return {};
+  return {weights.slice(0, begin, end), mask.slice(0, begin, end)};
+}
+
+FixedSkinning FixedSkinning::to(torch::Device device) const {
+  if (empty()) return {};
+  return {weights.to(device), mask.to(device)};
+}
+
 std::vector<uint8_t> hand_faces(const body::SmplxModel& model) {
   const std::vector<int> vr = data::smplx_vertex_regions(model);
-  const MatX3i faces = to_matx3i(model.faces());
-  const auto fr = data::majority_face_labels(faces, vr.data(), static_cast<int64_t>(vr.size()), data::kNumRegions,
-                                             "hand_faces");
-  std::vector<uint8_t> on(fr.size());
-  for (size_t f = 0; f < fr.size(); ++f) on[f] = fr[f] == data::LeftHand || fr[f] == data::RightHand;
-  return on;
+  return data::hand_face_mask(to_matx3i(model.faces()), vr.data(), static_cast<int64_t>(vr.size()), "hand_faces");
 }
 
 FixedSkinning interpolate_skinning(const torch::Tensor& vertex_weights, const MatX3i& faces,

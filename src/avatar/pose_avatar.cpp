@@ -2,7 +2,6 @@
 
 #include <cmath>
 
-#include "spa/avatar/body_skinning.h"
 #include "spa/avatar/skinning.h"
 #include "spa/body/rotation.h"
 #include "spa/avatar/shape_str.h"
@@ -52,15 +51,7 @@ Deformed deform_points(nn::DeltaNet& delta_net, nn::LbsNet& lbs_net, const torch
     d.canonical_normals = n;
   }
   d.weights = lbs_net->forward(o.lbs_at_undeformed ? x : d.canonical);
-  if (o.fixed_mask.defined()) {
-    SPA_CHECK(o.fixed_mask.dim() == 1 && o.fixed_mask.size(0) == x.size(1) && o.fixed_weights.defined() &&
-                  o.fixed_weights.sizes() == torch::IntArrayRef({x.size(1), d.weights.size(2)}),
-              "deform_points: fixed skinning {} / {} for {} points and {} bones",
-              shape_str(o.fixed_mask.sizes()), o.fixed_weights.defined() ? shape_str(o.fixed_weights.sizes()) : "undefined",
-              x.size(1), d.weights.size(2));
-    const auto m = o.fixed_mask.unsqueeze(-1);  // [N,1]
-    d.weights = d.weights * (1 - m) + o.fixed_weights * m;
-  }
+  if (!o.fixed.empty()) d.weights = o.fixed.blend(d.weights);
   const auto w = o.detach_weights ? d.weights.detach() : d.weights;
   auto skinned = skin_points(d.canonical, d.canonical_normals, w, bones);
   d.points = skinned.points;
@@ -89,20 +80,14 @@ PosedPoints pose_avatar(const Avatar& avatar, const body::SmplxModel& model, con
   out.normals = torch::empty({B, N, 3}, avatar.points.options());
   auto dn = avatar.delta_net;
   auto ln = avatar.lbs_net;
-  FixedSkinning fixed;
-  if (avatar.body_hand_skinning()) {
-    fixed = hand_skinning_of_points(model, avatar.face_ids, avatar.barycentrics);
-    fixed.weights = fixed.weights.to(device);
-    fixed.mask = fixed.mask.to(device);
-  }
+  const FixedSkinning fixed =
+      avatar.body_hand_skinning() ? hand_skinning_of_points(model, avatar.face_ids, avatar.barycentrics).to(device)
+                                  : FixedSkinning{};
   const int64_t chunk = std::max<int64_t>(1, o.chunk);
   for (int64_t s = 0; s < N; s += chunk) {
     const int64_t e = std::min(N, s + chunk);
     DeformOptions dopt;
-    if (!fixed.empty()) {
-      dopt.fixed_weights = fixed.weights.slice(0, s, e);
-      dopt.fixed_mask = fixed.mask.slice(0, s, e);
-    }
+    dopt.fixed = fixed.slice(s, e);
     auto d = deform_points(dn, ln, avatar.points.slice(0, s, e), avatar.normals.slice(0, s, e), cond, bones, dopt);
     out.points.slice(1, s, e).copy_(d.points);
     out.normals.slice(1, s, e).copy_(d.normals);

@@ -38,6 +38,14 @@ std::vector<float> region_face_weights(const MatX3i& faces, const VecXi& vertex_
   return out;
 }
 
+std::vector<uint8_t> hand_face_mask(const MatX3i& faces, const int* vertex_region, int64_t num_vertices,
+                                    const char* who) {
+  const std::vector<int> region = majority_face_labels(faces, vertex_region, num_vertices, kNumRegions, who);
+  std::vector<uint8_t> out(region.size());
+  for (size_t f = 0; f < region.size(); ++f) out[f] = is_hand(region[f]);
+  return out;
+}
+
 VecXi region_labels(const MatX3f& points, const MatX3f& posed, const std::vector<int>& vertex_region) {
   SPA_CHECK(posed.rows() > 0, "region_labels: no SMPL-X vertices given");
   SPA_CHECK(static_cast<int64_t>(vertex_region.size()) == posed.rows(),

@@ -107,18 +107,16 @@ std::string mean_table_markdown(const std::vector<EvalRow>& rows, double train_s
     for (const auto& r : rows)
       if (r.method == method) by_region[r.region].push_back(&r);
     if (by_region["all"].empty()) continue;
+    auto mean_of = [&](const char* region, auto value) {
+      const auto& v = by_region[region];
+      double s = 0;
+      for (const auto* r : v) s += static_cast<double>(value(*r));
+      return v.empty() ? 0.0 : s / v.size();
+    };
     auto mean = [&](const char* region, double eval::SurfaceMetrics::*field) {
-      const auto& v = by_region[region];
-      double s = 0;
-      for (const auto* r : v) s += r->metrics.*field;
-      return v.empty() ? 0.0 : s / v.size();
+      return mean_of(region, [field](const EvalRow& r) { return r.metrics.*field; });
     };
-    auto mean_pieces = [&](const char* region) {
-      const auto& v = by_region[region];
-      double s = 0;
-      for (const auto* r : v) s += static_cast<double>(r->detached);
-      return v.empty() ? 0.0 : s / v.size();
-    };
+    auto mean_pieces = [&](const char* region) { return mean_of(region, [](const EvalRow& r) { return r.detached; }); };
     double secs = 0;
     for (const auto* r : by_region["all"]) secs += r->seconds;
     secs /= by_region["all"].size();

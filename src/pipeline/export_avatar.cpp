@@ -46,12 +46,9 @@ exporter::RiggedMesh avatar_rig(const CompositeAvatar& avatar, const body::Smplx
     auto& net = const_cast<nn::LbsNet&>(g.lbs_net);  // forward is logically const
     const auto idx = c.indices.to(g.points.device());
     auto wc = net->forward(g.points.index_select(0, idx).unsqueeze(0))[0].to(torch::kCPU, torch::kFloat32);
-    if (g.body_hand_skinning()) {
-      const auto fixed = avatar::hand_skinning_of_points(model, g.face_ids.index_select(0, idx),
-                                                         g.barycentrics.index_select(0, idx));
-      const auto m = fixed.mask.unsqueeze(-1);
-      wc = wc * (1 - m) + fixed.weights * m;
-    }
+    if (g.body_hand_skinning())
+      wc = avatar::hand_skinning_of_points(model, g.face_ids.index_select(0, idx), g.barycentrics.index_select(0, idx))
+               .blend(wc);
     w.push_back(wc);
   }
   const auto weights = torch::cat(w).contiguous();  // [N,J]

@@ -151,10 +151,10 @@ class Trainer {
   std::array<float, data::kNumRegions> region_density_{};  // sampling weight per region (hand_density)
   torch::Tensor lbs_vertex_w_;               // [V] LBS-regulariser weight per model vertex (hand_lbs_reg); undefined: 1
   std::vector<float> template_offset_w_;     // [F] offset-regulariser weight per template-scan face (hand_offset_reg)
+  std::vector<uint8_t> template_hand_face_;  // [Fs] template-scan faces on a hand (hand_skinning / hand_offset_reg)
   // hand_skinning "body": the body model's weights at the template scan's vertices (from the
-  // closest point of the posed template body) and which template-scan faces are on a hand.
+  // closest point of the posed template body).
   torch::Tensor template_vertex_weights_;    // [Vs,J]
-  std::vector<uint8_t> template_hand_face_;  // [Fs]
   avatar::FixedSkinning semantic_skinning_;  // the same for the avatar's points (from their body faces)
   const std::vector<float>& template_face_weights() const { return frames_[o_.template_frame].face_weights; }
   GarmentPrior garment_;  // extra points where the template scan is far from the body (may be empty)
@@ -354,28 +354,23 @@ void Trainer::prepare_hand_priors() {
   SPA_CHECK(o_.hand_skinning == "lbsnet" || o_.hand_skinning == "body",
             "hand_skinning = '{}': valid values are 'lbsnet' (the paper) and 'body' (the body model's weights on the hands)",
             o_.hand_skinning);
-  auto on_hand = [](int r) { return r == data::LeftHand || r == data::RightHand; };
   const auto& t = frames_[o_.template_frame];
-  if (o_.hand_skinning == "body") {
-    template_vertex_weights_ = avatar::closest_body_weights(template_scan_.vertices, t.smplx, model_);
+  const bool body_skinning = o_.hand_skinning == "body";
+  if (body_skinning || o_.hand_offset_reg != 1.0) {
     const VecXi vr = data::region_labels(template_scan_.vertices, t.smplx, vertex_regions_);
-    const auto fr = data::majority_face_labels(template_scan_.faces, vr.data(), vr.size(), data::kNumRegions,
-                                               "hand_skinning");
-    template_hand_face_.resize(fr.size());
-    for (size_t f = 0; f < fr.size(); ++f) template_hand_face_[f] = on_hand(fr[f]);
+    template_hand_face_ = data::hand_face_mask(template_scan_.faces, vr.data(), vr.size(), "the template scan");
   }
+  if (body_skinning) template_vertex_weights_ = avatar::closest_body_weights(template_scan_.vertices, t.smplx, model_);
   if (o_.hand_lbs_reg != 1.0) {
     lbs_vertex_w_ = torch::ones({static_cast<int64_t>(vertex_regions_.size())});
     auto a = lbs_vertex_w_.accessor<float, 1>();
     for (size_t v = 0; v < vertex_regions_.size(); ++v)
-      if (on_hand(vertex_regions_[v])) a[static_cast<int64_t>(v)] = static_cast<float>(o_.hand_lbs_reg);
+      if (data::is_hand(vertex_regions_[v])) a[static_cast<int64_t>(v)] = static_cast<float>(o_.hand_lbs_reg);
   }
   if (o_.hand_offset_reg != 1.0) {
-    const VecXi vr = data::region_labels(template_scan_.vertices, t.smplx, vertex_regions_);
-    const auto fr = data::majority_face_labels(template_scan_.faces, vr.data(), vr.size(), data::kNumRegions,
-                                               "hand_offset_reg");
-    template_offset_w_.resize(fr.size());
-    for (size_t f = 0; f < fr.size(); ++f) template_offset_w_[f] = on_hand(fr[f]) ? static_cast<float>(o_.hand_offset_reg) : 1.0f;
+    template_offset_w_.resize(template_hand_face_.size());
+    for (size_t f = 0; f < template_hand_face_.size(); ++f)
+      template_offset_w_[f] = template_hand_face_[f] ? static_cast<float>(o_.hand_offset_reg) : 1.0f;
   }
 }
 
@@ -473,12 +468,9 @@ LossRow Trainer::step_geometry(torch::optim::Optimizer& opt, int64_t step) {
   const bool stage1 = step < o_.stage1_steps;
   dopt.lbs_at_undeformed = stage1;
   dopt.detach_weights = stage1;
-  if (template_vertex_weights_.defined()) {
-    const auto fs = avatar::interpolate_skinning(template_vertex_weights_, template_scan_.faces, template_hand_face_,
-                                                 ts.face_ids, ts.barycentrics);
-    dopt.fixed_weights = fs.weights;
-    dopt.fixed_mask = fs.mask;
-  }
+  if (template_vertex_weights_.defined())
+    dopt.fixed = avatar::interpolate_skinning(template_vertex_weights_, template_scan_.faces, template_hand_face_,
+                                              ts.face_ids, ts.barycentrics);
   opt.zero_grad();
   auto d = avatar::deform_points(delta_, lbs_, x, n, cond, bone, dopt);
 
@@ -661,10 +653,7 @@ void Trainer::begin_stage(int stage) {
     // The networks are frozen from here on: pose the semantic points to every frame once.
     std::vector<torch::Tensor> posed;
     avatar::DeformOptions dopt;
-    if (!semantic_skinning_.empty()) {
-      dopt.fixed_weights = semantic_skinning_.weights;
-      dopt.fixed_mask = semantic_skinning_.mask;
-    }
+    dopt.fixed = semantic_skinning_;
     for (const auto& f : frames_) {
       auto d = avatar::deform_points(delta_, lbs_, sem_points_.detach(), sem_normals_, f.cond.unsqueeze(0),
                                      f.bones.unsqueeze(0), dopt);

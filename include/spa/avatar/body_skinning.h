@@ -18,6 +18,10 @@ struct FixedSkinning {
   torch::Tensor weights;  // [N,J] float32, rows sum to 1 (zeros where mask is 0)
   torch::Tensor mask;     // [N] float32, 1 = use weights, 0 = LBSNet
   bool empty() const { return !mask.defined(); }
+  // LBSNet's weights [..., N, J] with the fixed rows put in their place.
+  torch::Tensor blend(const torch::Tensor& lbs_weights) const;
+  FixedSkinning slice(int64_t begin, int64_t end) const;  // points [begin, end)
+  FixedSkinning to(torch::Device device) const;
 };
 
 // 1 for every body-model face on a hand (the majority of its corners in data's hand regions).

@@ -6,6 +6,7 @@
 #include <torch/torch.h>
 
 #include "spa/avatar/avatar.h"
+#include "spa/avatar/body_skinning.h"
 #include "spa/body/smplx_model.h"
 
 namespace spa::avatar {
@@ -25,9 +26,9 @@ struct DeformOptions {
   bool lbs_at_undeformed = false;
   bool detach_weights = false;
   bool use_delta = true;  // false: skip DeltaNet (offset 0, no normal rotation)
-  // Optional fixed skinning (body_skinning.h): where fixed_mask [N] is 1 the point is skinned with
-  // fixed_weights [N,J] instead of LBSNet's (hand_skinning "body"). Undefined: LBSNet everywhere.
-  torch::Tensor fixed_weights, fixed_mask;
+  // Optional fixed skinning of the N points (body_skinning.h, hand_skinning "body"): where its
+  // mask is 1 a point is skinned with its weights instead of LBSNet's. Empty: LBSNet everywhere.
+  FixedSkinning fixed;
 };
 
 struct Deformed {

@@ -3,6 +3,7 @@
 // vertex. Shapes: N points, V SMPL-X vertices.
 #pragma once
 #include <array>
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -33,6 +34,13 @@ std::vector<int> majority_face_labels(const MatX3i& faces, const int* vertex_lab
 // vertex's). faces [F,3] indices into vertex_region -> [F].
 std::vector<float> region_face_weights(const MatX3i& faces, const VecXi& vertex_region,
                                        const std::array<float, kNumRegions>& weight);
+
+inline bool is_hand(int region) { return region == LeftHand || region == RightHand; }
+
+// 1 for every face [F] on a hand: the majority of its corners' regions (majority_face_labels)
+// is a hand. faces [F,3] indices into vertex_region [V]; `who` names the caller in errors.
+std::vector<uint8_t> hand_face_mask(const MatX3i& faces, const int* vertex_region, int64_t num_vertices,
+                                    const char* who);
 
 // Region of every model vertex [V]: left / right hand from the part table (body/parts.h parts 4
 // and 5), face from face_vertex_ids(), eyes + mouth = eyeball vertices (dominant weight on the
