@@ -61,6 +61,19 @@ void reply(int fd, int code, const std::string& reason, const std::string& type,
   if (!head) send_all(fd, body.data(), body.size());
 }
 
+// Half-close, then read until the client closes too (at most 2 s): a close() with unread bytes
+// from the client sends a reset, and a reset makes the client's kernel drop the response it has
+// not read yet (the large .glb is the one that loses its tail).
+void close_gracefully(int fd) {
+  ::shutdown(fd, SHUT_WR);
+  timeval tv{2, 0};
+  ::setsockopt(fd, SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof tv);
+  char buf[4096];
+  while (::recv(fd, buf, sizeof buf, 0) > 0) {
+  }
+  ::close(fd);
+}
+
 }  // namespace
 
 std::filesystem::path default_web_dir() {
@@ -121,7 +134,7 @@ void StaticServer::serve(const std::function<bool()>& stop) {
       } catch (const std::exception& e) {
         log::warn("spa view: {}", e.what());
       }
-      ::close(client);
+      close_gracefully(client);
       std::lock_guard<std::mutex> lock(m);
       --active;
       done.notify_all();

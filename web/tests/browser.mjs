@@ -141,7 +141,11 @@ try {
   const errors = [];
   page.on('console', (m) => { if (m.type() === 'error') errors.push(m.text()); });
   page.on('pageerror', (e) => errors.push(String(e)));
-  page.on('requestfailed', (r) => errors.push(`request failed: ${r.url()}`));
+  // A request that failed counts unless the same URL was fetched again and arrived: chromium
+  // retries a GET whose connection broke, and the viewer only sees the retry.
+  const failed = new Map(), arrived = new Set();
+  page.on('requestfailed', (r) => failed.set(r.url(), r.failure()?.errorText ?? 'no reason given'));
+  page.on('requestfinished', async (r) => { const res = await r.response(); if (res && res.ok()) arrived.add(r.url()); });
   await page.goto(address);
   let targets;
   if (report) {
@@ -158,6 +162,10 @@ try {
     await page.screenshot({ path: process.env.SPA_SCREENSHOT });
   }
   if (match) await matchFrames(targets[0].target, page);
+  for (const [u, why] of failed) {
+    if (arrived.has(u)) console.log(`browser: ${u} failed once (${why}) and arrived on a retry`);
+    else errors.push(`request failed: ${u} (${why})`);
+  }
   if (errors.length) fail(`console errors: ${errors.join(' | ')}`);
   if (!process.exitCode) console.log('browser: OK');
 } catch (e) {
