@@ -13,6 +13,8 @@ if [[ ! -f "$build/CMakeCache.txt" ]]; then
   fi
   cmake -S . -B "$build" -DCMAKE_BUILD_TYPE=Release "${launcher[@]}" >"$build.configure.log" 2>&1 || { cat "$build.configure.log"; exit 1; }
 fi
+# Paths under the checkout reach ccache relative to it, so a second checkout hits the first's objects.
+export CCACHE_BASEDIR=${CCACHE_BASEDIR:-$PWD}
 if (($#)); then
   cmake --build "$build" -j "$jobs" --target "$@"
 else

@@ -110,4 +110,14 @@ torch::Tensor closest_body_weights(const MatX3f& vertices, const MatX3f& body_ve
       .weights;
 }
 
+double median_distance_to_body(const MatX3f& vertices, const MatX3f& body_vertices, const MatX3i& faces) {
+  if (vertices.rows() == 0) return 0;
+  const geometry::ClosestPointQuery query(body_vertices, faces);
+  const auto hits = query.query_all(vertices);
+  std::vector<float> d(hits.size());
+  for (size_t i = 0; i < hits.size(); ++i) d[i] = hits[i].distance;
+  std::nth_element(d.begin(), d.begin() + static_cast<std::ptrdiff_t>(d.size() / 2), d.end());
+  return d[d.size() / 2];
+}
+
 }  // namespace spa::avatar

@@ -120,6 +120,7 @@ class Trainer {
   void broadcast_state(const std::string& what);
   bool lead() const { return group_->lead(); }
   void prepare_hand_priors();
+  void resolve_auto_hand_skinning(const VecXi& scan_regions, const MatX3f& body_vertices);
   torch::Tensor lbs_reg_loss();
   torch::Tensor garment_surface_loss(const geometry::SurfaceSamples& ts, const torch::Tensor& x,
                                      const torch::Tensor& posed);
@@ -349,17 +350,21 @@ ScanBatch Trainer::sample_scans(const std::vector<int>& frames, int64_t m, uint6
 // hand_offset_reg). A template-scan face is on a hand when the majority of its corners' nearest
 // posed body vertices are, the rule the hand_density sampling uses.
 void Trainer::prepare_hand_priors() {
-  for (const auto& [name, v] : {std::pair{"hand_lbs_reg", o_.hand_lbs_reg}, std::pair{"hand_offset_reg", o_.hand_offset_reg}})
+  for (const auto& [name, v] : {std::pair{"hand_lbs_reg", o_.hand_lbs_reg}, std::pair{"hand_offset_reg", o_.hand_offset_reg},
+                                std::pair{"bare_hand_distance", o_.bare_hand_distance}})
     SPA_CHECK(std::isfinite(v) && v >= 0, "{} = {} must be a finite number >= 0", name, v);
-  SPA_CHECK(o_.hand_skinning == "lbsnet" || o_.hand_skinning == "body",
-            "hand_skinning = '{}': valid values are 'lbsnet' (the paper) and 'body' (the body model's weights on the hands)",
+  SPA_CHECK(o_.hand_skinning == "lbsnet" || o_.hand_skinning == "body" || o_.hand_skinning == "auto",
+            "hand_skinning = '{}': valid values are 'lbsnet' (the paper), 'body' (the body model's weights on the "
+            "hands) and 'auto' ('body' where the scan's hands are bare)",
             o_.hand_skinning);
   const auto& t = frames_[o_.template_frame];
+  VecXi vr;
+  if (o_.hand_skinning == "auto" || o_.hand_skinning == "body" || o_.hand_offset_reg != 1.0)
+    vr = data::region_labels(template_scan_.vertices, t.smplx, vertex_regions_);
+  if (o_.hand_skinning == "auto") resolve_auto_hand_skinning(vr, t.smplx);
   const bool body_skinning = o_.hand_skinning == "body";
-  if (body_skinning || o_.hand_offset_reg != 1.0) {
-    const VecXi vr = data::region_labels(template_scan_.vertices, t.smplx, vertex_regions_);
+  if (body_skinning || o_.hand_offset_reg != 1.0)
     template_hand_face_ = data::hand_face_mask(template_scan_.faces, vr.data(), vr.size(), "the template scan");
-  }
   if (body_skinning) template_vertex_weights_ = avatar::closest_body_weights(template_scan_.vertices, t.smplx, model_);
   if (o_.hand_lbs_reg != 1.0) {
     lbs_vertex_w_ = torch::ones({static_cast<int64_t>(vertex_regions_.size())});
@@ -372,6 +377,25 @@ void Trainer::prepare_hand_priors() {
     for (size_t f = 0; f < template_hand_face_.size(); ++f)
       template_offset_w_[f] = template_hand_face_[f] ? static_cast<float>(o_.hand_offset_reg) : 1.0f;
   }
+}
+
+// hand_skinning "auto": bare hands (the template scan's hand vertices, median, within
+// bare_hand_distance of the posed body) take the body's skinning; gloves keep LBSNet's and their
+// offsets (hand_offset_reg 1).
+void Trainer::resolve_auto_hand_skinning(const VecXi& scan_regions, const MatX3f& body_vertices) {
+  std::vector<int64_t> on;
+  for (int64_t i = 0; i < scan_regions.size(); ++i)
+    if (data::is_hand(scan_regions[i])) on.push_back(i);
+  MatX3f hands(static_cast<int64_t>(on.size()), 3);
+  for (size_t i = 0; i < on.size(); ++i) hands.row(static_cast<int64_t>(i)) = template_scan_.vertices.row(on[i]);
+  const double d = avatar::median_distance_to_body(hands, body_vertices, to_matx3i(model_.faces()));
+  const bool bare = !on.empty() && d <= o_.bare_hand_distance;
+  o_.hand_skinning = bare ? "body" : "lbsnet";
+  if (!bare) o_.hand_offset_reg = 1.0;
+  log::info("hand_skinning auto: the template scan's {} hand vertices are {:.2f} mm (median) from the body's hands "
+            "({} {:.2f} mm): '{}'{}",
+            on.size(), d * 1e3, bare ? "<=" : ">", o_.bare_hand_distance * 1e3, o_.hand_skinning,
+            bare ? "" : ", hand_offset_reg 1");
 }
 
 // eq. (12), first term: LBSNet at the body model's vertices in the template pose vs the model's

@@ -1,6 +1,7 @@
 // Tests of the avatar area: skinning against the body model's own LBS, the avatar file format
 // (round trip, unknown versions, corrupt arrays, mismatched body models), posing, and the
 // semantic samples.
+#include <Eigen/Geometry>
 #include <gtest/gtest.h>
 
 #include "spa/avatar/avatar.h"
@@ -263,6 +264,38 @@ TEST(BodySkinning, InterpolatesOnlyOnSelectedFacesAndClosestWeightsAreExactAtVer
   EXPECT_LT(err.gt(1e-4).sum().item<int64_t>(), v.rows() / 20) << "of " << v.rows();
   EXPECT_LT(err.median().item<float>(), 1e-6);
   EXPECT_LT(err.max().item<float>(), 0.15);
+}
+
+// hand_skinning "auto" decides on this: the body's own hand vertices are on it (0), the same
+// hands pushed 5 mm out along their normals (a glove) are 5 mm away, and no vertices give 0.
+TEST(BodySkinning, MedianDistanceToBodyTellsBareHandsFromGloves) {
+  const auto& m = model();
+  const MatX3f v = to_matx3f(m.v_template());
+  const MatX3i faces = to_matx3i(m.faces());
+  const auto hand = hand_faces(m);
+  std::vector<uint8_t> on(static_cast<size_t>(v.rows()), 0);
+  for (int64_t f = 0; f < faces.rows(); ++f)
+    if (hand[static_cast<size_t>(f)]) for (int c = 0; c < 3; ++c) on[static_cast<size_t>(faces(f, c))] = 1;
+  MatX3f normals = MatX3f::Zero(v.rows(), 3);
+  for (int64_t f = 0; f < faces.rows(); ++f) {
+    const Eigen::RowVector3f n = (v.row(faces(f, 1)) - v.row(faces(f, 0))).cross(v.row(faces(f, 2)) - v.row(faces(f, 0)));
+    for (int c = 0; c < 3; ++c) normals.row(faces(f, c)) += n;
+  }
+  std::vector<int64_t> ids;
+  for (int64_t i = 0; i < v.rows(); ++i)
+    if (on[static_cast<size_t>(i)] && normals.row(i).norm() > 0) ids.push_back(i);
+  ASSERT_GT(ids.size(), 500u);
+  MatX3f bare(static_cast<int64_t>(ids.size()), 3), gloved(static_cast<int64_t>(ids.size()), 3);
+  for (size_t k = 0; k < ids.size(); ++k) {
+    bare.row(static_cast<int64_t>(k)) = v.row(ids[k]);
+    gloved.row(static_cast<int64_t>(k)) = v.row(ids[k]) + 0.005f * normals.row(ids[k]).normalized();
+  }
+  EXPECT_LT(median_distance_to_body(bare, v, faces), 1e-6);
+  // Between fingers 5 mm apart a pushed-out vertex may come closer to the next finger.
+  const double glove = median_distance_to_body(gloved, v, faces);
+  EXPECT_GT(glove, 3.5e-3) << glove * 1e3 << " mm";
+  EXPECT_LT(glove, 5.01e-3) << glove * 1e3 << " mm";
+  EXPECT_EQ(median_distance_to_body(MatX3f(0, 3), v, faces), 0.0);
 }
 
 TEST(SemanticSamples, DeterministicLabelledAndOnTheSurface) {

@@ -208,15 +208,19 @@ TEST(Train, BadInputStopsEarly) {
   o = tiny();
   o.hand_offset_reg = -1;
   EXPECT_THROW(train_avatar(world().model, r, o), Error);
+  o = tiny();
+  o.bare_hand_distance = std::nan("");
+  EXPECT_THROW(train_avatar(world().model, r, o), Error);
 }
 
-// hand_skinning "body" with a strong hand offset regulariser (issue #16): on the tiny subject's
-// bare hands (the scan there is the posed body), the posed hand points stay closer to the posed
-// body than the default avatar's, whose LBSNet and DeltaNet move them.
+// hand_skinning "auto" with a strong hand offset regulariser (issue #16): the tiny subject's
+// hands are bare (the scan there is the posed body), so "auto" takes "body", and the posed hand
+// points stay closer to the posed body than the default avatar's, whose LBSNet and DeltaNet move
+// them.
 TEST(Train, BodyHandSkinningKeepsBareHandPointsOnTheBody) {
   TempDir dir("train_hand_skinning");
   auto o = tiny();
-  o.hand_skinning = "body";
+  o.hand_skinning = "auto";
   o.hand_offset_reg = 1e5;
   const auto r = train(dir / "avatar", o);
   ASSERT_TRUE(r.completed);

@@ -42,4 +42,9 @@ FixedSkinning hand_skinning_of_points(const body::SmplxModel& model, const torch
 // point of the posed body model (body_vertices [Vb,3], the model's faces and weights).
 torch::Tensor closest_body_weights(const MatX3f& vertices, const MatX3f& body_vertices, const body::SmplxModel& model);
 
+// The median distance from `vertices` to the posed body surface (body_vertices [Vb,3], faces
+// [F,3]): how far a scan's hands sit from the body's. Bare hands: scanner noise and fit error
+// (0.3 mm on spa's capture-like scans); gloves: their thickness. 0 for no vertices.
+double median_distance_to_body(const MatX3f& vertices, const MatX3f& body_vertices, const MatX3i& faces);
+
 }  // namespace spa::avatar

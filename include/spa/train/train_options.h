@@ -89,9 +89,13 @@ struct TrainOptions {
   // on the hands) is multiplied by these, so hand points keep the body model's skinning and stay
   // on its hand surface (1 = the paper's uniform terms; raise only for subjects without gloves).
   double hand_lbs_reg = 1.0, hand_offset_reg = 1.0;
-  // Skinning of the hands: "lbsnet" (the paper: LBSNet everywhere) or "body" (points on the body
-  // model's hands take its own weights, avatar/body_skinning.h; DeltaNet still moves them).
+  // Skinning of the hands: "lbsnet" (the paper: LBSNet everywhere), "body" (points on the body
+  // model's hands take its own weights, avatar/body_skinning.h; DeltaNet still moves them) or
+  // "auto": "body" when the template scan's hands lie at most bare_hand_distance (median, m) from
+  // the posed body's, else "lbsnet" with hand_offset_reg 1 (gloves need their offsets). Training
+  // resolves "auto" once, and the avatar's config records the outcome.
   std::string hand_skinning = "lbsnet";
+  double bare_hand_distance = 0.003;
   // Garment points (train/garment_prior.h, issue #21): where the template scan is farther than
   // garment_distance from the body, garment_density x the body's point density of extra points,
   // seeded on the scan (0 = none, the paper's avatar). Their skinning target is the body's weights
