@@ -112,6 +112,19 @@ TrainOptions TrainOptions::preset_options(const std::string& name) {
     // hands' CD by 31-38 % for +1-5 % whole-body CD, at 1.6x the training time (BENCHMARKS "EMD at
     // the cpu preset"). eps_final 0.03 measured as good as 0.001 there, and 8 % faster.
     o.emd = Json{{"method", "auction"}, {"eps_final", 0.03}};
+    // Bare hands (issue #16, BENCHMARKS "Hands"): hands sampled 4x denser with the body's density
+    // kept (8,192 + 1,066 points), bare hands skinned by the body model and held on it, and the
+    // offset regulariser raised to the Chamfer term's scale (the authors' 10 on m^2 is ~1e-5 of the
+    // loss, and DeltaNet's offsets overfit the training poses). Measured on two subjects of two
+    // body models against the paper's settings: hands CD 1.52 -> 0.56 and 1.41 -> 0.78 mm, no
+    // detached hand piece (5.5 and 2.8 per frame before), whole-body CD 1.02 -> 1.01 and 2.61 ->
+    // 2.22 mm, NC 0.9834 -> 0.9850 and 0.9664 -> 0.9710.
+    o.points = 9258;
+    o.semantic_points = 18516;
+    o.hand_density = 4;
+    o.hand_skinning = "auto";
+    o.hand_offset_reg = 100;
+    o.loss.ref_offset_reg = 10000;
   } else if (name == "demo") {
     o.points = 4096;
     o.batch = 2;
@@ -126,7 +139,7 @@ TrainOptions TrainOptions::preset_options(const std::string& name) {
     o.checkpoint_every = 100;
     // Hands sampled 4x denser (avatar points and scan samples): hands CD 6.22 -> 1.96 mm on alice
     // and 4.79 -> 1.63 on the minimal subject, whole body better on both (BENCHMARKS "Hands:
-    // part-aware point budget"). Not yet measured at the cpu preset, which keeps uniform sampling.
+    // part-aware point budget"). The cpu preset adds the rest of the bare-hand recipe.
     o.hand_density = 4;
   } else if (name == "tiny") {
     // Seconds, for tests: small networks, few points, few steps.

@@ -20,10 +20,21 @@ TEST(TrainOptions, PresetsResolveAndUnknownKeysAreErrors) {
   EXPECT_EQ(TrainOptions::preset_options("cpu").emd.at("method"), "auction");
   EXPECT_EQ(TrainOptions::preset_options("paper").emd.at("method"), "msn");
   EXPECT_EQ(TrainOptions::preset_options("demo").emd.at("method"), "msn");
-  // Part-aware point budget: demo samples hands 4x denser; cpu and paper keep uniform sampling.
+  // Part-aware point budget: demo and cpu sample hands 4x denser; paper keeps uniform sampling.
+  // cpu adds the rest of the bare-hand recipe (issue #16); paper keeps the authors' terms.
   EXPECT_EQ(TrainOptions::preset_options("demo").hand_density, 4.0);
-  EXPECT_EQ(TrainOptions::preset_options("cpu").hand_density, 1.0);
-  EXPECT_EQ(TrainOptions::preset_options("paper").hand_density, 1.0);
+  const auto cpu = TrainOptions::preset_options("cpu");
+  EXPECT_EQ(cpu.hand_density, 4.0);
+  EXPECT_EQ(cpu.points, 9258);
+  EXPECT_EQ(cpu.semantic_points, 18516);
+  EXPECT_EQ(cpu.hand_skinning, "auto");
+  EXPECT_EQ(cpu.hand_offset_reg, 100.0);
+  EXPECT_EQ(cpu.loss.ref_offset_reg, 10000.0);
+  const auto paper = TrainOptions::preset_options("paper");
+  EXPECT_EQ(paper.hand_density, 1.0);
+  EXPECT_EQ(paper.hand_skinning, "lbsnet");
+  EXPECT_EQ(paper.hand_offset_reg, 1.0);
+  EXPECT_EQ(paper.loss.ref_offset_reg, 10.0);
   EXPECT_THROW(TrainOptions::resolve("tiny", Json{{"hand_density", "dense"}}, "test"), Error);
   EXPECT_THROW(TrainOptions::resolve("tiny", Json{{"garment_density", -1}}, "test"), Error);
   EXPECT_EQ(TrainOptions::preset_options("cpu").garment_density, 0.0);  // off: the paper's avatar
