@@ -1,7 +1,6 @@
 // Tests of the avatar area: skinning against the body model's own LBS, the avatar file format
 // (round trip, unknown versions, corrupt arrays, mismatched body models), posing, and the
 // semantic samples.
-#include <Eigen/Geometry>
 #include <gtest/gtest.h>
 
 #include "spa/avatar/avatar.h"
@@ -12,6 +11,7 @@
 #include "spa/body/parts.h"
 #include "spa/synth/synthetic_model.h"
 #include "spa/core/error.h"
+#include "spa/core/mesh.h"
 #include "spa/core/torch_eigen.h"
 #include "spa/geometry/closest_point.h"
 #include "spa/io/npz.h"
@@ -276,11 +276,7 @@ TEST(BodySkinning, MedianDistanceToBodyTellsBareHandsFromGloves) {
   std::vector<uint8_t> on(static_cast<size_t>(v.rows()), 0);
   for (int64_t f = 0; f < faces.rows(); ++f)
     if (hand[static_cast<size_t>(f)]) for (int c = 0; c < 3; ++c) on[static_cast<size_t>(faces(f, c))] = 1;
-  MatX3f normals = MatX3f::Zero(v.rows(), 3);
-  for (int64_t f = 0; f < faces.rows(); ++f) {
-    const Eigen::RowVector3f n = (v.row(faces(f, 1)) - v.row(faces(f, 0))).cross(v.row(faces(f, 2)) - v.row(faces(f, 0)));
-    for (int c = 0; c < 3; ++c) normals.row(faces(f, c)) += n;
-  }
+  const MatX3f normals = per_vertex_normals(v, faces);
   std::vector<int64_t> ids;
   for (int64_t i = 0; i < v.rows(); ++i)
     if (on[static_cast<size_t>(i)] && normals.row(i).norm() > 0) ids.push_back(i);
@@ -288,7 +284,7 @@ TEST(BodySkinning, MedianDistanceToBodyTellsBareHandsFromGloves) {
   MatX3f bare(static_cast<int64_t>(ids.size()), 3), gloved(static_cast<int64_t>(ids.size()), 3);
   for (size_t k = 0; k < ids.size(); ++k) {
     bare.row(static_cast<int64_t>(k)) = v.row(ids[k]);
-    gloved.row(static_cast<int64_t>(k)) = v.row(ids[k]) + 0.005f * normals.row(ids[k]).normalized();
+    gloved.row(static_cast<int64_t>(k)) = v.row(ids[k]) + 0.005f * normals.row(ids[k]);
   }
   EXPECT_LT(median_distance_to_body(bare, v, faces), 1e-6);
   // Between fingers 5 mm apart a pushed-out vertex may come closer to the next finger.
