@@ -8,5 +8,6 @@ target_sources(spa_core PRIVATE
   ${CMAKE_CURRENT_SOURCE_DIR}/surface_distance.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/embree_scene.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/closest_point.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/open_boundary.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/inside_outside.cpp
 )

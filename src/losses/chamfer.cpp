@@ -17,18 +17,19 @@ void check_pair(const torch::Tensor& p1, const torch::Tensor& p2) {
             p2.device().str());
 }
 
-void check_weights(const torch::Tensor& w, const torch::Tensor& p, const char* name) {
+void check_weights(const torch::Tensor& w, const torch::Tensor& p, const char* name, const char* size) {
   if (!w.defined()) return;
   SPA_CHECK(w.dim() == 2 && w.size(0) == p.size(0) && w.size(1) == p.size(1),
-            "chamfer_distance: {} must be [B,{}] = [{},{}], got {}", name, name[7] == '1' ? "N" : "M", p.size(0),
+            "chamfer_distance: {} must be [B,{}] = [{},{}], got {}", name, size, p.size(0),
             p.size(1), c10::str(w.sizes()));
 }
 }  // namespace
 
 ChamferResult chamfer_distance(const torch::Tensor& p1, const torch::Tensor& p2, const ChamferOptions& o) {
   check_pair(p1, p2);
-  check_weights(o.weights1, p1, "weights1");
-  check_weights(o.weights2, p2, "weights2");
+  check_weights(o.weights1, p1, "weights1", "N");
+  check_weights(o.weights2, p2, "weights2", "M");
+  check_weights(o.mask1, p1, "mask1", "N");
   ChamferResult r;
   {
     torch::NoGradGuard no_grad;
@@ -41,6 +42,7 @@ ChamferResult chamfer_distance(const torch::Tensor& p1, const torch::Tensor& p2,
   if (!w1.defined() && o.weights2.defined() && o.target_weights_both_directions)
     w1 = torch::gather(o.weights2, 1, r.idx12.to(o.weights2.device()));
   if (w1.defined()) d12 = d12 * w1.to(d12.dtype());
+  if (o.mask1.defined()) d12 = d12 * o.mask1.to(d12.dtype());
   if (o.weights2.defined()) d21 = d21 * o.weights2.to(d21.dtype());
   r.loss = o.w1 * d12.mean(-1) + o.w2 * d21.mean(-1);
   return r;

@@ -12,20 +12,11 @@
 #include "spa/core/torch_eigen.h"
 #include "spa/geometry/closest_point.h"
 #include "spa/geometry/knn.h"
+#include "spa/geometry/open_boundary.h"
 #include "spa/geometry/surface_sampling.h"
 
 namespace spa::train {
 namespace {
-
-// One id per distinct position: capture scans duplicate vertices along texture seams, which must
-// not split a garment into pieces.
-std::vector<int64_t> welded_ids(const MatX3f& V) {
-  std::map<std::array<float, 3>, int64_t> id_of;
-  std::vector<int64_t> ids(static_cast<size_t>(V.rows()));
-  for (int64_t v = 0; v < V.rows(); ++v)
-    ids[v] = id_of.try_emplace({V(v, 0), V(v, 1), V(v, 2)}, static_cast<int64_t>(id_of.size())).first->second;
-  return ids;
-}
 
 int64_t find_root(std::vector<int64_t>& parent, int64_t x) {
   while (parent[x] != x) x = parent[x] = parent[parent[x]];
@@ -35,7 +26,7 @@ int64_t find_root(std::vector<int64_t>& parent, int64_t x) {
 // far_face [F] -> only the faces of far pieces (edge-connected through welded vertices) of at
 // least min_area.
 void drop_small_pieces(const Mesh& scan, const VecXf& areas, double min_area, std::vector<uint8_t>* far_face) {
-  const std::vector<int64_t> ids = welded_ids(scan.vertices);
+  const std::vector<int64_t> ids = geometry::weld_by_position(scan.vertices);
   std::vector<int64_t> parent(static_cast<size_t>(scan.vertices.rows()));
   std::iota(parent.begin(), parent.end(), 0);
   for (int64_t f = 0; f < scan.faces.rows(); ++f)

@@ -2,6 +2,7 @@
 
 #include <fmt/ranges.h>
 
+#include <cmath>
 #include <set>
 
 #include "spa/core/error.h"
@@ -18,7 +19,8 @@ namespace spa::train {
   X(color_autoencoder) X(ae_steps) X(ae_batch) X(ae_lr) X(ae_latent_l2) X(appearance_steps)        \
   X(appearance_epochs) X(appearance_points) X(knn) X(lr_features) X(w_color) X(checkpoint_every)   \
   X(stop_after) X(max_train_frames) X(mesh_format) X(hand_density) X(hand_lbs_reg) X(hand_offset_reg) X(hand_skinning) X(bare_hand_distance) \
-  X(garment_density) X(garment_distance) X(garment_sigma) X(garment_min_area) X(garment_lbs) X(garment_surface)
+  X(garment_density) X(garment_distance) X(garment_sigma) X(garment_min_area) X(garment_lbs) X(garment_surface) \
+  X(scan_holes) X(scan_hole_distance)
 
 #define SPA_LOSS_FIELDS(X)                                                                        \
   X(chamfer) X(emd) X(normal) X(lbs_reg) X(offset_reg) X(mode) X(w_chamfer) X(w_emd) X(w_normal)  \
@@ -62,6 +64,8 @@ void TrainOptions::apply_json(const Json& j, const std::string& what) {
             "{}: garment_density ({}), garment_min_area ({}), garment_lbs ({}) and garment_surface ({}) must be >= 0, "
             "garment_distance ({}) and garment_sigma ({}) > 0", what, garment_density, garment_min_area, garment_lbs,
             garment_surface, garment_distance, garment_sigma);
+  SPA_CHECK(scan_hole_distance >= 0 && std::isfinite(scan_hole_distance),
+            "{}: scan_hole_distance is {}, expected a distance >= 0 (m)", what, scan_hole_distance);
 }
 
 TrainOptions TrainOptions::resolve(const std::string& preset_flag, const Json& config, const std::string& what) {

@@ -24,6 +24,7 @@
 #include "spa/data/xhumans.h"
 #include "spa/geometry/emd.h"
 #include "spa/geometry/emd_json.h"
+#include "spa/geometry/open_boundary.h"
 #include "spa/geometry/knn.h"
 #include "spa/io/npy_torch.h"
 #include "spa/io/npz.h"
@@ -64,6 +65,7 @@ struct FrameData {
   torch::Tensor bones;   // [J,4,4] A_target A_template^-1
   MatX3f smplx;          // [V,3] posed body model (transl removed) for region labels
   std::vector<float> face_weights;  // [F] region sampling weights of the scan (empty: by area)
+  std::unique_ptr<geometry::OpenBoundaryQuery> holes;  // the scan's open boundary (scan_holes)
 };
 
 torch::Tensor to_t(const MatX3f& m) { return to_tensor(m); }
@@ -122,6 +124,8 @@ class Trainer {
   void prepare_hand_priors();
   void resolve_auto_hand_skinning(const VecXi& scan_regions, const MatX3f& body_vertices);
   torch::Tensor lbs_reg_loss();
+  // [B,N] 0 where a posed point lies beyond its frame's scan holes (scan_holes), else 1.
+  torch::Tensor scan_partner_mask(const std::vector<int>& frames, const torch::Tensor& posed);
   torch::Tensor garment_surface_loss(const geometry::SurfaceSamples& ts, const torch::Tensor& x,
                                      const torch::Tensor& posed);
   CheckpointState snapshot(int stage, int64_t step, torch::optim::Optimizer* opt);
@@ -280,6 +284,16 @@ void Trainer::prepare() {
     frames_.push_back(std::move(d));
   }
   template_scan_ = frames_[o_.template_frame].scan;
+  if (o_.scan_holes) {
+    int64_t open = 0;
+    for (auto& f : frames_) {
+      f.holes = std::make_unique<geometry::OpenBoundaryQuery>(f.scan.vertices, f.scan.faces);
+      open += f.holes->open_edges();
+    }
+    log::info("scan holes: {:.0f} open edges per scan (mean); avatar points beyond them farther than {} m get no "
+              "avatar-to-scan pull", static_cast<double>(open) / static_cast<double>(frames_.size()),
+              o_.scan_hole_distance);
+  }
   prepare_hand_priors();
   if (o_.garment_density > 0) {
     GarmentOptions go;
@@ -470,6 +484,19 @@ LossRow Trainer::step_stage0(torch::optim::Optimizer& opt) {
   return {{"total", loss.item<double>()}, {"lbs_reg", loss.item<double>()}};
 }
 
+torch::Tensor Trainer::scan_partner_mask(const std::vector<int>& frames, const torch::Tensor& posed) {
+  const auto p = posed.detach().contiguous();
+  auto mask = torch::ones({p.size(0), p.size(1)}, torch::kFloat32);
+  for (size_t b = 0; b < frames.size(); ++b) {
+    const auto beyond = frames_[frames[b]].holes->beyond_boundary(to_matx3f(p[static_cast<int64_t>(b)]),
+                                                                  static_cast<float>(o_.scan_hole_distance));
+    auto* m = mask[static_cast<int64_t>(b)].data_ptr<float>();
+    for (size_t i = 0; i < beyond.size(); ++i)
+      if (beyond[i]) m[i] = 0;
+  }
+  return mask;
+}
+
 LossRow Trainer::step_geometry(torch::optim::Optimizer& opt, int64_t step) {
   const auto& L = o_.loss;
   const bool ref = L.mode == "ref";
@@ -502,9 +529,15 @@ LossRow Trainer::step_geometry(torch::optim::Optimizer& opt, int64_t step) {
   const auto region_n = torch::from_blob(region_n_.data(), {5}, torch::kFloat32).index({scans.regions});
   LossRow row;
   auto total = torch::zeros({}, torch::kFloat32);
+  torch::Tensor partner;  // [B,N] 0 for avatar points beyond their scan's holes (scan_holes), else 1
+  if (o_.scan_holes) {
+    partner = scan_partner_mask(fr, d.points);
+    row["beyond_holes"] = 1.0 - partner.mean().item<double>();
+  }
   if (L.chamfer) {
     losses::ChamferOptions co;
     if (ref) co.weights2 = region_w;  // each p1 -> p2 term takes its nearest scan point's region weight
+    co.mask1 = partner;
     auto c = losses::chamfer_distance(d.points, scans.points, co).loss.mean();
     row["chamfer"] = c.item<double>();
     total = total + (ref ? c : c * L.w_chamfer);
@@ -519,7 +552,8 @@ LossRow Trainer::step_geometry(torch::optim::Optimizer& opt, int64_t step) {
       const auto y = geometry::gather_points(scans.points, phi);
       auto d2 = (d.points - y).pow(2).sum(-1);
       if (!L.emd_squared) d2 = (d2 + 1e-12).sqrt();
-      const auto w = ref ? region_w.gather(1, phi) : torch::full_like(d2, L.w_emd);
+      auto w = ref ? region_w.gather(1, phi) : torch::full_like(d2, L.w_emd);
+      if (partner.defined()) w = w * partner;
       auto e = (w * d2).mean();
       row["emd"] = (d2.mean()).item<double>();
       total = total + e;
@@ -528,7 +562,8 @@ LossRow Trainer::step_geometry(torch::optim::Optimizer& opt, int64_t step) {
       const auto np = geometry::gather_points(scans.normals, phi);
       const auto cosv = torch::nn::functional::cosine_similarity(
           d.normals, np, torch::nn::functional::CosineSimilarityFuncOptions().dim(-1).eps(1e-8));
-      const auto w = region_n.gather(1, phi);
+      auto w = region_n.gather(1, phi);
+      if (partner.defined()) w = w * partner;
       auto nl = (w * (1 - cosv)).mean();
       row["normal"] = (1 - cosv).mean().item<double>();
       total = total + nl;

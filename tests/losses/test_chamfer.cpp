@@ -66,5 +66,28 @@ TEST(Chamfer, PerPointTargetWeights) {
   EXPECT_THROW(chamfer_distance(p1, p2, ChamferOptions{1, 1, torch::ones({2, 3})}), std::exception);
 }
 
+TEST(Chamfer, MaskDropsPointsWithoutPartners) {
+  // A point with mask 0 (an avatar point over a scan's hole) adds nothing to the p1 -> p2 term
+  // and gets no gradient from it; the p2 -> p1 term still sees it.
+  torch::manual_seed(6);
+  auto p1 = torch::rand({2, 30, 3}, torch::kFloat64);
+  auto p2 = torch::rand({2, 20, 3}, torch::kFloat64);
+  auto m1 = (torch::rand({2, 30}, torch::kFloat64) > 0.3).to(torch::kFloat64);
+  ChamferOptions o;
+  o.mask1 = m1;
+  auto d = torch::cdist(p1, p2).pow(2);
+  auto [d12, i12] = d.min(2);
+  auto [d21, i21] = d.min(1);
+  EXPECT_TRUE(torch::allclose(chamfer_distance(p1, p2, o).loss, (d12 * m1).mean(1) + d21.mean(1), 1e-9, 1e-12));
+  auto x = p1.clone().requires_grad_(true);
+  ChamferOptions one_way = o;
+  one_way.w2 = 0;
+  chamfer_distance(x, p2, one_way).loss.sum().backward();
+  EXPECT_EQ(x.grad().abs().sum(-1).masked_select(m1.eq(0)).sum().item<double>(), 0.0);
+  EXPECT_GT(x.grad().abs().sum(-1).masked_select(m1.eq(1)).min().item<double>(), 0.0);
+  o.mask1 = torch::ones({2, 29}, torch::kFloat64);
+  EXPECT_THROW(chamfer_distance(p1, p2, o), std::exception);
+}
+
 }  // namespace
 }  // namespace spa::losses

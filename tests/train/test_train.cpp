@@ -9,6 +9,7 @@
 #include "spa/body/parts.h"
 #include "spa/synth/synthetic_model.h"
 #include "spa/core/error.h"
+#include "spa/core/fs.h"
 #include "spa/core/torch_eigen.h"
 #include "spa/geometry/surface_sampling.h"
 #include "spa/synth/synthetic_subject.h"
@@ -251,6 +252,50 @@ TEST(Train, BodyHandSkinningKeepsBareHandPointsOnTheBody) {
   EXPECT_LT(ours, 0.8 * theirs) << "hand points to the posed body: " << ours * 1e3 << " mm with the body's skinning, "
                                 << theirs * 1e3 << " mm with LBSNet's";
   EXPECT_LT(ours, 3e-3) << ours * 1e3 << " mm";
+}
+
+// Capture scans (soles cut at the floor, unseen faces cut) have holes; with scan_holes the
+// avatar points beyond them are counted and left out of the avatar-to-scan terms. Closed scans
+// (the default world's) have none, so nothing may be left out there.
+TEST(Train, ScanHolesFindAvatarPointsOverCaptureHolesOnly) {
+  auto fraction_beyond = [](const fs::path& subject, const fs::path& model_path, const body::SmplxModel& model,
+                            const fs::path& out) {
+    auto o = tiny();
+    o.scan_holes = true;
+    TrainRequest r;
+    r.subject = subject;
+    r.out = out;
+    r.model_path = model_path;
+    EXPECT_TRUE(train_avatar(model, r, o).completed);
+    const auto log = LossLog::from_csv(read_file_text(out / "train_log.csv"));
+    double sum = 0;
+    int n = 0;
+    for (const auto& e : log.entries())
+      if (e.stage == "geometry") {
+        EXPECT_TRUE(e.terms.count("beyond_holes")) << "step " << e.step;
+        sum += e.terms.count("beyond_holes") ? e.terms.at("beyond_holes") : 0;
+        ++n;
+      }
+    EXPECT_GT(n, 0);
+    return sum / std::max(n, 1);
+  };
+  TempDir dir("train_scan_holes");
+  EXPECT_EQ(fraction_beyond(world().subject, world().model_path, world().model, dir / "closed"), 0.0);
+
+  synth::SubjectOptions so;
+  so.preset = "clothed";
+  so.train_takes = so.test_takes = 1;
+  so.frames = 4;
+  so.test_frames = 2;
+  so.faces = 6000;
+  so.atlas_size = 256;
+  so.capture = true;
+  so.debris = 0;
+  synth::make_subject(world().model, world().model_path, dir / "capture", so);
+  const double f = fraction_beyond(dir / "capture", world().model_path, world().model, dir / "avatar");
+  // The soles and the hidden folds are a few per cent of the surface.
+  EXPECT_GT(f, 0.002);
+  EXPECT_LT(f, 0.2);
 }
 
 }  // namespace

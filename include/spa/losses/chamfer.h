@@ -19,6 +19,9 @@ struct ChamferOptions {
   // When true and weights2 is given but weights1 is not, each p1->p2 term takes the weight of
   // its nearest p2 point: "weighted per target point region" with p2 the target scan.
   bool target_weights_both_directions = true;
+  // [B,N] optional: multiplies each p1->p2 term after the weights (0 drops a point with no
+  // partner in p2, e.g. an avatar point over a scan's hole; the mean still divides by N).
+  torch::Tensor mask1;
 };
 
 // The nearest-neighbour pairs behind a Chamfer value (for callers that reuse them).

@@ -104,6 +104,12 @@ struct TrainOptions {
   // distances (the sheet stays a surface). Far pieces under garment_min_area m^2 are ignored.
   double garment_density = 0, garment_distance = 0.02, garment_sigma = 0.06, garment_min_area = 0.002;
   double garment_lbs = 1.0, garment_surface = 1.0;
+  // Partial scans (geometry/open_boundary.h): with scan_holes, an avatar point whose closest
+  // point on its training scan lies on the scan's open boundary (a hole's rim: soles cut at the
+  // floor, unseen faces) and is farther than scan_hole_distance (m) gets no avatar-to-scan pull
+  // that step (Chamfer, EMD and normal terms); the scan-to-avatar Chamfer term still applies.
+  bool scan_holes = false;
+  double scan_hole_distance = 0.002;
   // Which scan folder of the subject to train from (data::XHumansOptions): auto | pkl | ply | obj.
   std::string mesh_format = "auto";
 
