@@ -17,6 +17,7 @@
 #include "spa/geometry/emd.h"
 #include "spa/geometry/emd_json.h"
 #include "spa/geometry/knn.h"
+#include "spa/geometry/open_boundary.h"
 #include "spa/losses/chamfer.h"
 #include "spa/losses/emd_loss.h"
 #include "spa/nn/delta_net.h"
@@ -254,6 +255,72 @@ int bench_kernels(const Args& args) {
                fmt::format("vs MSN port; mean distance ours {} vs MSN {} (MSN distinct {:.1f} %); {} KD-tree searches",
                            f4(mean_dist(xm, ym, po)), f4(mean_dist(xm, ym, pm)),
                            100 * geometry::distinct_fraction(pm, nm).item<double>(), so.fallback_searches)});
+  }
+  // --- Scan holes (train's scan_holes): which posed points lie beyond an open scan's rim, per step
+  // 2 x 9,258 queries at the cpu preset. A 40,000-face sphere of radius 0.5 with the cap below
+  // y = -0.4 cut away (a sole cut at the floor); queries on the whole sphere with 4 mm jitter, so
+  // the points over the cap should be flagged. Reference: exhaustive closest point over all faces.
+  if (!emd_only) {
+    const int rings = 100, segs = 200;
+    const float R = 0.5f, cut = -0.4f;
+    MatX3f V((rings - 1) * segs + 2, 3);
+    V.row(0) << 0, R, 0;
+    for (int i = 1; i < rings; ++i)
+      for (int j = 0; j < segs; ++j) {
+        const float th = 3.14159265f * static_cast<float>(i) / rings, ph = 6.2831853f * static_cast<float>(j) / segs;
+        V.row(1 + (i - 1) * segs + j) << R * std::sin(th) * std::cos(ph), R * std::cos(th), R * std::sin(th) * std::sin(ph);
+      }
+    V.row(V.rows() - 1) << 0, -R, 0;
+    std::vector<Eigen::Vector3i> fs;
+    auto vid = [&](int i, int j) { return i == 0 ? 0 : i == rings ? static_cast<int>(V.rows() - 1) : 1 + (i - 1) * segs + (j % segs); };
+    for (int i = 0; i < rings; ++i)
+      for (int j = 0; j < segs; ++j) {
+        const int a = vid(i, j), b = vid(i, j + 1), c = vid(i + 1, j), d = vid(i + 1, j + 1);
+        if (i > 0) fs.emplace_back(a, b, c);
+        if (i < rings - 1) fs.emplace_back(b, d, c);
+      }
+    std::vector<Eigen::Vector3i> kept;
+    for (const auto& f : fs)
+      if ((V(f[0], 1) + V(f[1], 1) + V(f[2], 1)) / 3 > cut) kept.push_back(f);
+    MatX3i F(static_cast<int64_t>(kept.size()), 3);
+    for (size_t k = 0; k < kept.size(); ++k) F.row(static_cast<int64_t>(k)) = kept[k].transpose();
+    const int64_t nq = 2 * 9258;
+    std::mt19937_64 rng(7);
+    std::normal_distribution<float> g(0, 1);
+    MatX3f Q(nq, 3);
+    for (int64_t i = 0; i < nq; ++i) {
+      Eigen::Vector3f u(g(rng), g(rng), g(rng));
+      Q.row(i) = (R * u.normalized() + 0.004f * Eigen::Vector3f(g(rng), g(rng), g(rng))).transpose();
+    }
+    std::vector<char> flags;
+    double build_s = 0;
+    auto tb = time_it([&] { geometry::OpenBoundaryQuery q(V, F); }, 3);
+    build_s = tb.median_s;
+    const geometry::OpenBoundaryQuery q(V, F);
+    auto t = time_it([&] { flags = q.beyond_boundary(Q, 0.002f); }, reps);
+    const int64_t sub = 256;
+    std::vector<float> brute(sub);
+    auto tr = time_it([&] {
+      for (int64_t i = 0; i < sub; ++i) {
+        float best = 1e30f;
+        for (int64_t f = 0; f < F.rows(); ++f)
+          best = std::min(best, (geometry::closest_point_on_triangle(Q.row(i).transpose(), V.row(F(f, 0)).transpose(),
+                                                                     V.row(F(f, 1)).transpose(), V.row(F(f, 2)).transpose()) -
+                                 Q.row(i).transpose()).norm());
+        brute[static_cast<size_t>(i)] = best;
+      }
+    }, 1, false);
+    const geometry::ClosestPointQuery cq(V, F);
+    float worst = 0;
+    for (int64_t i = 0; i < sub; ++i) worst = std::max(worst, std::abs(cq.query(Q.row(i).transpose()).distance - brute[static_cast<size_t>(i)]));
+    const double brute_s = tr.median_s * static_cast<double>(nq) / sub;
+    int64_t flagged = 0, below = 0;
+    for (int64_t i = 0; i < nq; ++i) flagged += flags[static_cast<size_t>(i)], below += Q(i, 1) < cut;
+    table.add({"Scan holes: points beyond the rim", fmt::format("{} points, {} faces", nq, F.rows()), secs(t.median_s),
+               secs(brute_s), fmt::format("{:.0f}x", brute_s / t.median_s),
+               fmt::format("{} open edges; flagged {:.2f} % (points below the cut {:.2f} %); closest-point distance vs "
+                           "brute force (timed on {} queries, scaled) max diff {:.1e} m; build {}",
+                           q.open_edges(), 100.0 * flagged / nq, 100.0 * below / nq, sub, worst, secs(build_s))});
   }
   // --- Network training steps (fwd + bwd + Adam), tuned allocator vs glibc fixed defaults.
   if (!skip_nets && !emd_only) {

@@ -256,17 +256,17 @@ TEST(Train, BodyHandSkinningKeepsBareHandPointsOnTheBody) {
 
 // Capture scans (soles cut at the floor, unseen faces cut) have holes; with scan_holes the
 // avatar points beyond them are counted and left out of the avatar-to-scan terms. Closed scans
-// (the default world's) have none, so nothing may be left out there.
+// (the default world's) have none: nothing is left out, and the avatar is the one trained without.
 TEST(Train, ScanHolesFindAvatarPointsOverCaptureHolesOnly) {
-  auto fraction_beyond = [](const fs::path& subject, const fs::path& model_path, const body::SmplxModel& model,
-                            const fs::path& out) {
+  auto run = [](const fs::path& subject, const fs::path& out) {
     auto o = tiny();
     o.scan_holes = true;
     TrainRequest r;
     r.subject = subject;
     r.out = out;
-    r.model_path = model_path;
-    EXPECT_TRUE(train_avatar(model, r, o).completed);
+    r.model_path = world().model_path;
+    const auto result = train_avatar(world().model, r, o);
+    EXPECT_TRUE(result.completed);
     const auto log = LossLog::from_csv(read_file_text(out / "train_log.csv"));
     double sum = 0;
     int n = 0;
@@ -277,10 +277,12 @@ TEST(Train, ScanHolesFindAvatarPointsOverCaptureHolesOnly) {
         ++n;
       }
     EXPECT_GT(n, 0);
-    return sum / std::max(n, 1);
+    return std::make_pair(sum / std::max(n, 1), result.avatar);
   };
   TempDir dir("train_scan_holes");
-  EXPECT_EQ(fraction_beyond(world().subject, world().model_path, world().model, dir / "closed"), 0.0);
+  const auto [closed_fraction, closed_avatar] = run(world().subject, dir / "closed");
+  EXPECT_EQ(closed_fraction, 0.0);
+  EXPECT_TRUE(torch::equal(closed_avatar.points, trained().avatar.points));
 
   synth::SubjectOptions so;
   so.preset = "clothed";
@@ -292,7 +294,7 @@ TEST(Train, ScanHolesFindAvatarPointsOverCaptureHolesOnly) {
   so.capture = true;
   so.debris = 0;
   synth::make_subject(world().model, world().model_path, dir / "capture", so);
-  const double f = fraction_beyond(dir / "capture", world().model_path, world().model, dir / "avatar");
+  const double f = run(dir / "capture", dir / "avatar").first;
   // The soles and the hidden folds are a few per cent of the surface.
   EXPECT_GT(f, 0.002);
   EXPECT_LT(f, 0.2);
