@@ -2,7 +2,11 @@
 """Where a mesh's normal consistency (NC) to a scan is lost, by height and by distance from the
 body: both meshes are sampled (area-weighted, 200k each), each scan sample takes the normal of the
 nearest avatar sample, and the error 1 - n.n' is summed per band (signed: a flipped patch counts
-2). Used for BENCHMARKS "Hands" (bob's NC gap sits on the shoes).
+2). Then the other direction, as `spa eval` counts it (|n.n'|, each avatar sample against the
+nearest scan sample), split by whether the avatar sample lies over one of the scan's holes (its
+nearest point on the scan's open boundary, edges used by one face after welding equal positions,
+is within 1 mm as near as the nearest scan sample, and that is over 3 mm away). Used for
+BENCHMARKS "Hands" (where bob's NC gap sits).
 
 usage: bench/normal_error_by_height.py AVATAR_MESH.ply SCAN.ply POSED_BODY.ply
 (binary little-endian PLY, triangles; e.g. `spa animate --frames 4:5` output, a subject's
@@ -80,12 +84,47 @@ def main():
         m = (y >= edges[k]) & (y <= edges[k + 1])
         print(f'height eighth {k} ({edges[k]:+.2f} to {edges[k + 1]:+.2f} m): NC {dot[m].mean():.4f}, '
               f'flipped {100 * (dot[m] < 0).mean():.2f} %, {100 * err[m].sum() / err.sum():.1f} % of the error')
+    cos_s = np.abs(dot)
+    cos_a, over = avatar_to_scan(pa, na, ps, ns, sv, sf)
+    print(f'|NC| scan -> avatar {cos_s.mean():.4f}; both directions (spa eval\'s NC) {0.5 * (cos_s.mean() + cos_a.mean()):.4f}; '
+          f'without the avatar samples over holes {0.5 * (cos_s.mean() + cos_a[~over].mean()):.4f}')
     body_distance, _ = cKDTree(bv).query(ps)
     for lo, hi in [(0, 5), (5, 10), (10, 20), (20, 50), (50, 1e9)]:
         m = (body_distance >= lo / 1e3) & (body_distance < hi / 1e3)
         if m.any():
             print(f'scan {lo:g}-{hi:g} mm from the body\'s vertices: {100 * m.mean():.1f} % of the samples, '
                   f'NC {dot[m].mean():.4f}, {100 * err[m].sum() / err.sum():.1f} % of the error')
+
+
+def boundary_samples(v, f, step=0.001):
+    """Points every `step` m along the open edges of (v, f), vertices welded by exact position."""
+    _, weld = np.unique(v, axis=0, return_inverse=True)
+    weld = weld.reshape(-1)
+    e = np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]])
+    we = np.sort(weld[e], axis=1)
+    _, inv, count = np.unique(we, axis=0, return_inverse=True, return_counts=True)
+    open_e = e[count[inv.reshape(-1)] == 1]
+    pts = [np.zeros((0, 3))]
+    for a, b in zip(v[open_e[:, 0]], v[open_e[:, 1]]):
+        k = max(1, int(np.ceil(np.linalg.norm(b - a) / step)))
+        t = np.linspace(0, 1, k + 1)[:, None]
+        pts.append(a + t * (b - a))
+    return np.concatenate(pts), len(open_e)
+
+
+def avatar_to_scan(pa, na, ps, ns, sv, sf):
+    d, j = cKDTree(ps).query(pa)
+    cos = np.abs((na * ns[j]).sum(1))
+    err = 1 - cos
+    rim, n_open = boundary_samples(sv, sf)
+    over = np.zeros(len(pa), bool)
+    if len(rim):
+        dr, _ = cKDTree(rim).query(pa)
+        over = (d > 0.003) & (dr < d + 0.001)
+    print(f'|NC| avatar -> scan {cos.mean():.4f} (the scan has {n_open} open edges); avatar samples over the '
+          f'scan\'s holes: {100 * over.mean():.2f} %, |NC| {cos[over].mean() if over.any() else float("nan"):.4f}, '
+          f'{100 * err[over].sum() / err.sum():.1f} % of the error; elsewhere |NC| {cos[~over].mean():.4f}')
+    return cos, over
 
 
 if __name__ == '__main__':
