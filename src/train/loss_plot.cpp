@@ -25,7 +25,7 @@ void write_loss_plot(const LossLog& log, const fs::path& path) {
   for (const auto& e : log.entries()) {
     for (const auto& [k, v] : e.terms) {
       if (k == "total") add(e.stage + " total", static_cast<double>(global), v);
-      else if (e.stage == "geometry") add(k, static_cast<double>(global), v);
+      else if (e.stage == "geometry" && k != "beyond_holes") add(k, static_cast<double>(global), v);  // a share, not a loss
     }
     ++global;
   }
