@@ -7,8 +7,6 @@
 #include <map>
 #include <unordered_map>
 
-#include "spa/core/error.h"
-
 namespace spa::geometry {
 namespace {
 
@@ -31,7 +29,7 @@ std::vector<int64_t> weld_by_position(const MatX3f& V) {
 }
 
 OpenBoundaryQuery::OpenBoundaryQuery(const MatX3f& vertices, const MatX3i& faces)
-    : closest_(vertices, faces), vertices_(vertices), faces_(faces) {
+    : closest_(vertices, faces) {
   const int64_t F = faces.rows(), V = vertices.rows();
   const std::vector<int64_t> id = weld_by_position(vertices);
   // Undirected welded edge -> how many faces use it.
@@ -60,16 +58,18 @@ OpenBoundaryQuery::OpenBoundaryQuery(const MatX3f& vertices, const MatX3i& faces
 }
 
 bool OpenBoundaryQuery::on_open_boundary(const ClosestPoint& c) const {
+  const MatX3f& V = closest_.vertices();
+  const MatX3i& F = closest_.faces();
   const int64_t f = c.face;
   float longest = 0;
   for (int k = 0; k < 3; ++k)
-    longest = std::max(longest, (vertices_.row(faces_(f, k)) - vertices_.row(faces_(f, (k + 1) % 3))).norm());
+    longest = std::max(longest, (V.row(F(f, k)) - V.row(F(f, (k + 1) % 3))).norm());
   const float tol = 1e-4f * longest + 1e-7f;  // closest_point_on_triangle lands on the edge itself
   for (int k = 0; k < 3; ++k) {
-    const Eigen::Vector3f a = vertices_.row(faces_(f, k)).transpose();
-    if (open_vertex_[static_cast<size_t>(faces_(f, k))] && (c.point - a).norm() <= tol) return true;
+    const Eigen::Vector3f a = V.row(F(f, k)).transpose();
+    if (open_vertex_[static_cast<size_t>(F(f, k))] && (c.point - a).norm() <= tol) return true;
     if (open_edge_bits_[static_cast<size_t>(f)] & (1u << k)) {
-      const Eigen::Vector3f b = vertices_.row(faces_(f, (k + 1) % 3)).transpose();
+      const Eigen::Vector3f b = V.row(F(f, (k + 1) % 3)).transpose();
       if (distance_to_segment(c.point, a, b) <= tol) return true;
     }
   }

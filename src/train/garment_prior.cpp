@@ -2,9 +2,7 @@
 
 #include <ATen/Parallel.h>
 
-#include <array>
 #include <cmath>
-#include <map>
 #include <numeric>
 
 #include "spa/body/parts.h"

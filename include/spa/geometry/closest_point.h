@@ -26,6 +26,8 @@ class ClosestPointQuery {
   ClosestPoint query(const Eigen::Vector3f& p) const;  // thread-safe
   // queries [N,3] -> one result per row, multi-threaded.
   std::vector<ClosestPoint> query_all(const MatX3f& queries) const;
+  const MatX3f& vertices() const { return vertices_; }
+  const MatX3i& faces() const { return faces_; }
 
  private:
   MatX3f vertices_;

@@ -28,9 +28,7 @@ class OpenBoundaryQuery {
  private:
   bool on_open_boundary(const ClosestPoint& c) const;
 
-  ClosestPointQuery closest_;
-  MatX3f vertices_;
-  MatX3i faces_;
+  ClosestPointQuery closest_;  // owns the mesh: vertices() and faces() below
   std::vector<uint8_t> open_edge_bits_;  // [F] bit k: edge (corner k, corner k+1) is open
   std::vector<char> open_vertex_;        // [V] on some open edge
   int64_t open_edges_ = 0;
