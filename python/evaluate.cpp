@@ -61,7 +61,8 @@ void bind_evaluate(py::module_& m) {
 
 Returns metrics.json's content: {'rows': [{'frame', 'method' (avatar | smplx | scan-points),
 'region' (all | hands | face), 'cd_mm', 'cd_max_mm', 'nc', 'iou', 'bbox_iou', 'seconds',
-'iou_cells', 'detached' (mesh pieces apart from the largest, in the region)}], 'train_seconds'}, plus 'markdown' (the mean table). frames: a range 'A:B'.)");
+'iou_cells', 'detached' (mesh pieces apart from the largest, in the region), 'train_pose_deg' (mean
+body-joint rotation to the nearest training pose of the subject; -1: no train split)}], 'train_seconds'}, plus 'markdown' (the mean table). frames: a range 'A:B'.)");
 }
 
 }  // namespace spa::python

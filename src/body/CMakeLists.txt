@@ -7,6 +7,7 @@ target_sources(spa_core PRIVATE
   param_arrays.cpp
   params_io.cpp
   parts.cpp
+  pose_distance.cpp
   rotation.cpp
   smplx_check.cpp
   smplx_eigen.cpp

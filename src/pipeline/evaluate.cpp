@@ -2,7 +2,10 @@
 
 #include <array>
 #include <chrono>
+#include <cmath>
 
+#include "spa/body/params_io.h"
+#include "spa/body/pose_distance.h"
 #include "spa/core/error.h"
 #include "spa/core/json.h"
 #include "spa/core/log.h"
@@ -23,6 +26,14 @@ std::vector<bool> membership(int64_t V, const std::vector<int>& ids) {
 }
 
 const char* kMethods[] = {"avatar", "smplx", "scan-points"};
+
+// The body poses of the subject's train split [T,63] (undefined when it has none).
+torch::Tensor training_poses(const data::XHumansSubject& subject, const body::SmplxModel& model) {
+  if (subject.train.empty()) return {};
+  std::vector<torch::Tensor> poses;
+  for (const auto& ref : subject.train) poses.push_back(body::load_params(ref.params, model).body_pose.cpu());
+  return torch::cat(poses);
+}
 
 }  // namespace
 
@@ -47,6 +58,7 @@ EvalReport evaluate_avatar(const CompositeAvatar& avatar, const body::SmplxModel
   const auto face = membership(model.num_vertices(), model.face_vertex_ids());
   AnimateOptions ao;
   ao.mesher = options.mesher;
+  const torch::Tensor train_poses = training_poses(subject, model);
   Progress progress("eval", end - begin);
   for (int64_t i = begin; i < end; ++i) {
     const auto& ref = refs_all[i];
@@ -65,6 +77,10 @@ EvalReport evaluate_avatar(const CompositeAvatar& avatar, const body::SmplxModel
     body_mesh.vertices = to_matx3f(body_out.vertices[0]);
     body_mesh.faces = to_matx3i(model.faces());
     const double body_s = since(t);
+    const double pose_deg =
+        train_poses.defined()
+            ? body::nearest_pose_distance(frame.params.body_pose.cpu(), train_poses).item<double>() * 180.0 / M_PI
+            : -1.0;
 
     std::vector<std::pair<std::string, std::pair<Mesh, double>>> methods;
     methods.push_back({"avatar", {pred, avatar_s}});
@@ -89,8 +105,11 @@ EvalReport evaluate_avatar(const CompositeAvatar& avatar, const body::SmplxModel
       report.rows.push_back({name, method, "face", eval::compare_meshes(mesh_time.first, gt, options.metrics, &face_mask),
                              mesh_time.second, pieces[2]});
     }
+    for (size_t k = report.rows.size() - 3 * methods.size(); k < report.rows.size(); ++k)
+      report.rows[k].train_pose_deg = pose_deg;
     const auto& all = report.rows[report.rows.size() - 3 * methods.size()].metrics;
-    progress.tick(1, fmt::format("{} CD {:.2f} mm NC {:.3f}", name, all.cd_mm, all.nc));
+    progress.tick(1, fmt::format("{} CD {:.2f} mm NC {:.3f} (nearest training pose {:.1f} deg)", name, all.cd_mm, all.nc,
+                                 pose_deg));
   }
   progress.finish();
   report.markdown = mean_table_markdown(report.rows, report.train_seconds);
@@ -138,6 +157,19 @@ std::string mean_table_markdown(const std::vector<EvalRow>& rows, double train_s
                       return n;
                     }(),
                     train_seconds > 0 ? format_duration(train_seconds) : std::string("unknown"));
+  double sum = 0, worst = 0;
+  int64_t known = 0;
+  for (const auto& r : rows)
+    if (r.method == std::string("avatar") && r.region == std::string("all") && r.train_pose_deg >= 0) {
+      sum += r.train_pose_deg;
+      worst = std::max(worst, r.train_pose_deg);
+      ++known;
+    }
+  if (known > 0)
+    md += fmt::format("Pose novelty: the nearest pose of the subject's train split is {:.1f} deg away on average (mean "
+                      "body-joint rotation), {:.1f} deg at most; per frame in per_frame.csv (train_pose_deg). Far test "
+                      "poses are ones the avatar extrapolates to.\n",
+                      sum / known, worst);
   return md;
 }
 
@@ -147,7 +179,8 @@ Json eval_report_json(const EvalReport& report) {
     const auto& m = r.metrics;
     rows.push_back({{"frame", r.frame}, {"method", r.method}, {"region", r.region}, {"cd_mm", m.cd_mm},
                     {"cd_max_mm", m.cd_max_mm}, {"nc", m.nc}, {"iou", m.iou}, {"bbox_iou", m.bbox_iou},
-                    {"seconds", r.seconds}, {"iou_cells", m.iou_cells}, {"detached", r.detached}});
+                    {"seconds", r.seconds}, {"iou_cells", m.iou_cells}, {"detached", r.detached},
+                    {"train_pose_deg", r.train_pose_deg}});
   }
   return Json{{"rows", rows}, {"train_seconds", report.train_seconds}};
 }
@@ -172,6 +205,8 @@ std::vector<EvalRow> eval_rows_from_json(const Json& rows, const std::string& wh
     r.metrics.iou_cells = get("iou_cells").get<int64_t>();
     r.seconds = get("seconds").get<double>();
     r.detached = get("detached").get<int64_t>();
+    // metrics.json files written before this field existed lack it.
+    r.train_pose_deg = j.contains("train_pose_deg") ? j.at("train_pose_deg").get<double>() : -1.0;
     out.push_back(std::move(r));
   }
   return out;
@@ -179,11 +214,11 @@ std::vector<EvalRow> eval_rows_from_json(const Json& rows, const std::string& wh
 
 void write_eval_report(const EvalReport& report, const fs::path& out) {
   ensure_writable_dir(out);
-  std::string csv = "frame,method,region,cd_mm,cd_max_mm,nc,iou,bbox_iou,seconds,detached\n";
+  std::string csv = "frame,method,region,cd_mm,cd_max_mm,nc,iou,bbox_iou,seconds,detached,train_pose_deg\n";
   for (const auto& r : report.rows) {
     const auto& m = r.metrics;
-    csv += fmt::format("{},{},{},{:.4f},{:.4f},{:.5f},{:.5f},{:.5f},{:.4f},{}\n", r.frame, r.method, r.region, m.cd_mm,
-                       m.cd_max_mm, m.nc, m.iou, m.bbox_iou, r.seconds, r.detached);
+    csv += fmt::format("{},{},{},{:.4f},{:.4f},{:.5f},{:.5f},{:.5f},{:.4f},{},{:.2f}\n", r.frame, r.method, r.region,
+                       m.cd_mm, m.cd_max_mm, m.nc, m.iou, m.bbox_iou, r.seconds, r.detached, r.train_pose_deg);
   }
   write_text_atomic(out / "per_frame.csv", csv);
   write_json_file(out / "metrics.json", eval_report_json(report));

@@ -1,6 +1,7 @@
 #include "spa/pipeline/motion_source.h"
 
 #include <algorithm>
+#include <stdexcept>
 
 #include "spa/body/params_io.h"
 #include "spa/core/error.h"
@@ -41,13 +42,20 @@ FrameRange FrameRange::parse(const std::string& text) {
   FrameRange r;
   if (text.empty()) return r;
   const auto colon = text.find(':');
+  // The whole text of each side must be the number: "0:48:16" or "2x" are errors, not "0:48" or "2".
+  auto whole_number = [](const std::string& s) {
+    size_t used = 0;
+    const int64_t v = std::stoll(s, &used);
+    if (used != s.size()) throw std::invalid_argument(s);
+    return v;
+  };
   try {
     if (colon == std::string::npos) {
-      r.first = std::stoll(text);
+      r.first = whole_number(text);
       r.last = r.first + 1;
     } else {
-      if (colon > 0) r.first = std::stoll(text.substr(0, colon));
-      if (colon + 1 < text.size()) r.last = std::stoll(text.substr(colon + 1));
+      if (colon > 0) r.first = whole_number(text.substr(0, colon));
+      if (colon + 1 < text.size()) r.last = whole_number(text.substr(colon + 1));
     }
   } catch (const std::exception&) {
     SPA_THROW("frame range '{}' is not of the form A:B (B exclusive; either side may be empty)", text);

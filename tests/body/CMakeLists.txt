@@ -2,6 +2,7 @@
 spa_add_test(test_body
   body_test_model.cpp
   test_params_io.cpp
+  test_pose_distance.cpp
   test_smplx_files.cpp
   test_smplx_eigen.cpp
   test_smplx_forward.cpp

@@ -5,6 +5,8 @@
 #include <sys/file.h>
 #include <unistd.h>
 
+#include <sstream>
+
 #include "spa/body/parts.h"
 #include "spa/body/smplx_model.h"
 #include "spa/cli/cli.h"
@@ -305,6 +307,26 @@ TEST_F(Pipeline, EvalWritesAllOutputsAndBaselines) {
   EXPECT_NE(md.find("| avatar |"), std::string::npos);
   EXPECT_NE(md.find("| smplx |"), std::string::npos);
   EXPECT_NE(md.find("| scan-points |"), std::string::npos);
+  EXPECT_NE(md.find("Pose novelty: "), std::string::npos) << md;
+  // Each row's nearest training pose: test poses are new (> 0 deg), a training frame's own pose is
+  // in the train split (0).
+  auto pose_degrees = [](const fs::path& csv) {
+    std::vector<double> out;
+    std::istringstream in(read_file_text(csv));
+    std::string line;
+    std::getline(in, line);
+    EXPECT_EQ(line.substr(line.rfind(',') + 1), "train_pose_deg") << line;
+    while (std::getline(in, line)) out.push_back(std::stod(line.substr(line.rfind(',') + 1)));
+    return out;
+  };
+  const std::vector<double> test_deg = pose_degrees(path("eval") / "per_frame.csv");
+  ASSERT_FALSE(test_deg.empty());
+  for (double d : test_deg) EXPECT_GT(d, 0.5);
+  ASSERT_EQ(run_cli({"eval", "--avatar", path("av_a").string(), "--subject", path("subj_a").string(), "--out",
+                     path("eval_train").string(), "--split", "train", "--frames", "0:1", "--no-baselines", "--samples",
+                     "2000", "--iou-grid", "32", "--quiet"}),
+            0);
+  for (double d : pose_degrees(path("eval_train") / "per_frame.csv")) EXPECT_NEAR(d, 0.0, 0.01);
   // Avatar and subject from different body models: a clear error.
   const std::string other = path("other_model.npz").string();
   ASSERT_EQ(run_cli({"make-body-model", "--out", other, "--seed", "5", "--quiet"}), 0);
@@ -324,6 +346,8 @@ TEST(FrameRange, ParsesAndRejects) {
   EXPECT_EQ(r.last, -1);
   EXPECT_THROW(pipeline::FrameRange::parse("a:b"), Error);
   EXPECT_THROW(pipeline::FrameRange::parse("5:5"), Error);
+  EXPECT_THROW(pipeline::FrameRange::parse("0:48:16"), Error);  // no step: a trailing ":16" is not ignored
+  EXPECT_THROW(pipeline::FrameRange::parse("2x"), Error);
 }
 
 TEST(ColorAggregation, InverseDistanceAndCoincidentPoints) {

@@ -35,6 +35,9 @@ struct EvalRow {
   // Pieces of the method's mesh apart from its largest (by area) that lie in the region (most of
   // their area's face centres inside the region's mask; all: every one): a detached finger is one.
   int64_t detached = 0;
+  // How novel the frame's pose is: mean body-joint rotation to the nearest pose of the subject's
+  // train split, in degrees (body/pose_distance.h; 0 for a training frame; -1: no train split).
+  double train_pose_deg = -1;
 };
 
 struct EvalReport {
