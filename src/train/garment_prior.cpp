@@ -45,6 +45,13 @@ VecXf distances_to(const geometry::ClosestPointQuery& body, const MatX3f& points
   return d;
 }
 
+MatX3f face_centroids(const MatX3f& vertices, const MatX3i& faces) {
+  MatX3f c(faces.rows(), 3);
+  for (int64_t f = 0; f < faces.rows(); ++f)
+    c.row(f) = (vertices.row(faces(f, 0)) + vertices.row(faces(f, 1)) + vertices.row(faces(f, 2))) / 3.0f;
+  return c;
+}
+
 }  // namespace
 
 MatXf diffuse_skinning(const MatX3f& points, const VecXf& distance, const MatX3f& body_vertices,
@@ -86,11 +93,7 @@ GarmentPrior garment_prior(const Mesh& scan, const MatX3f& body_vertices, const 
   g.body_area = face_areas(body_vertices, body_faces).cast<double>().sum();
   if (o.density == 0 || scan.faces.rows() == 0) return g;
   const geometry::ClosestPointQuery body(body_vertices, body_faces);
-  MatX3f centroids(scan.faces.rows(), 3);
-  for (int64_t f = 0; f < scan.faces.rows(); ++f)
-    centroids.row(f) = (scan.vertices.row(scan.faces(f, 0)) + scan.vertices.row(scan.faces(f, 1)) +
-                        scan.vertices.row(scan.faces(f, 2))) / 3.0f;
-  const VecXf face_dist = distances_to(body, centroids);
+  const VecXf face_dist = distances_to(body, face_centroids(scan.vertices, scan.faces));
   for (int64_t f = 0; f < scan.faces.rows(); ++f) g.far_face[f] = face_dist[f] > o.distance;
   const VecXf areas = face_areas(scan.vertices, scan.faces);
   drop_small_pieces(scan, areas, o.min_area, &g.far_face);
@@ -106,6 +109,18 @@ GarmentPrior garment_prior(const Mesh& scan, const MatX3f& body_vertices, const 
   g.weights = torch::from_blob(const_cast<float*>(w.data()), {w.rows(), w.cols()}, torch::kFloat32).clone();
   g.labels = torch::tensor(std::vector<int64_t>(parts.begin(), parts.end()), torch::kInt64);
   return g;
+}
+
+std::vector<uint8_t> hidden_body_faces(const Mesh& scan, const MatX3f& body_vertices, const MatX3i& body_faces,
+                                       double distance) {
+  SPA_CHECK(distance > 0, "hidden body faces: distance {} must be > 0", distance);
+  validate_mesh(scan, "hidden body faces: template scan");
+  std::vector<uint8_t> hidden(static_cast<size_t>(body_faces.rows()), 0);
+  if (scan.faces.rows() == 0) return hidden;
+  const geometry::ClosestPointQuery query(scan.vertices, scan.faces);
+  const VecXf d = distances_to(query, face_centroids(body_vertices, body_faces));
+  for (int64_t f = 0; f < body_faces.rows(); ++f) hidden[static_cast<size_t>(f)] = d[f] > distance;
+  return hidden;
 }
 
 }  // namespace spa::train

@@ -681,6 +681,24 @@ void Trainer::begin_stage(int stage) {
       const VecXi vr = Eigen::Map<const VecXi>(vertex_regions_.data(), static_cast<Eigen::Index>(vertex_regions_.size()));
       so.face_weights = data::region_face_weights(faces, vr, region_density_);
     }
+    if (garment_.size() > 0 && o_.garment_hide_distance > 0) {
+      const MatX3i faces = to_matx3i(model_.faces());
+      const std::vector<uint8_t> hidden =
+          hidden_body_faces(template_scan_, to_matx3f(smplx_template_), faces, o_.garment_hide_distance);
+      if (so.face_weights.empty()) so.face_weights.assign(hidden.size(), 1.0f);
+      const VecXf areas = face_areas(to_matx3f(smplx_template_), faces);
+      double hidden_area = 0, area = 0;
+      for (size_t f = 0; f < hidden.size(); ++f) {
+        area += areas[static_cast<int64_t>(f)];
+        if (hidden[f]) {
+          so.face_weights[f] = 0;
+          hidden_area += areas[static_cast<int64_t>(f)];
+        }
+      }
+      log::info("garment points: {:.1f} % of the body's surface lies farther than {} m from the template scan "
+                "(under the garment) and gets no body points", 100.0 * hidden_area / std::max(area, 1e-12),
+                o_.garment_hide_distance);
+    }
     semantic_ = avatar::semantic_samples(model_, smplx_template_, so);
     if (garment_.size() > 0) {
       // Garment points follow the body samples; face id -1: not on the body model.

@@ -94,6 +94,42 @@ TEST(GarmentPrior, OnlyFarSurfaceGetsPointsAtTheBodysDensity) {
   EXPECT_EQ(garment_prior(scan, body.vertices, body.faces, w, body_points, o, 7).size(), 0);
 }
 
+// A slab "body" whose left half (x < 0) the scan shows, with a sheet 5 cm above the right half:
+// the right half's faces are hidden under the sheet, the left half's lie on the scan.
+TEST(GarmentPrior, BodyFacesFarFromTheScanAreHidden) {
+  const Mesh body = synth::make_thin_sheet(0.3, 0.3, 0.1, 0.02);
+  Mesh left = body;
+  std::vector<Eigen::RowVector3i> kept;
+  for (int64_t f = 0; f < body.num_faces(); ++f) {
+    float cx = 0;
+    for (int k = 0; k < 3; ++k) cx += body.vertices(body.faces(f, k), 0) / 3;
+    if (cx < 0) kept.push_back(body.faces.row(f));
+  }
+  left.faces.resize(static_cast<int64_t>(kept.size()), 3);
+  for (size_t f = 0; f < kept.size(); ++f) left.faces.row(static_cast<int64_t>(f)) = kept[f];
+  Mesh sheet = synth::make_thin_sheet(0.15, 0.3, 0.004, 0.02);
+  sheet.vertices.col(0).array() += 0.075f;  // over x in [0, 0.15]
+  sheet.vertices.col(1).array() += 0.1f;    // its underside 4.8 cm above the slab's top (y = 0.05)
+  const Mesh scan = concat({left, sheet});
+  const std::vector<uint8_t> hidden = hidden_body_faces(scan, body.vertices, body.faces, 0.03);
+  ASSERT_EQ(static_cast<int64_t>(hidden.size()), body.num_faces());
+  int64_t right = 0;
+  for (int64_t f = 0; f < body.num_faces(); ++f) {
+    float cx = 0;
+    for (int k = 0; k < 3; ++k) cx += body.vertices(body.faces(f, k), 0) / 3;
+    // On the scan: distance 0. Past x = 6 cm the nearest scan surface is the sheet (>= 4.8 cm) or
+    // the left half (>= 4 cm away, its faces reach at most one 2 cm cell past x = 0).
+    if (cx < 0) EXPECT_EQ(hidden[f], 0) << "face " << f << " lies on the scan";
+    if (cx > 0.06f) {
+      EXPECT_EQ(hidden[f], 1) << "face " << f << " at x = " << cx << " is under the sheet";
+      ++right;
+    }
+  }
+  EXPECT_GT(right, 100);
+  for (uint8_t h : hidden_body_faces(scan, body.vertices, body.faces, 0.2)) ASSERT_EQ(h, 0) << "nothing is 20 cm away";
+  EXPECT_THROW(hidden_body_faces(scan, body.vertices, body.faces, 0.0), Error);
+}
+
 // Garment coverage: mean distance from the posed test scans' far-from-body samples to the
 // nearest posed avatar point.
 double garment_coverage_mm(const TinyWorld& w, const avatar::Avatar& a) {

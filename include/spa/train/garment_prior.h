@@ -47,4 +47,11 @@ GarmentPrior garment_prior(const Mesh& scan, const MatX3f& body_vertices, const 
                            const MatXf& body_weights, int64_t body_points, const GarmentOptions& options,
                            uint64_t seed);
 
+// Body faces [F_body] hidden under a loose garment: their centroid (template space) is farther than
+// `distance` from the template scan, so the scan shows the garment, not them (thighs under a
+// skirt, the scalp under a bun; also the middle of soles a capture left open). Body points there
+// have no surface to match and, pulled onto the garment's inner wall, fill it with loose pieces.
+std::vector<uint8_t> hidden_body_faces(const Mesh& scan, const MatX3f& body_vertices, const MatX3i& body_faces,
+                                       double distance);
+
 }  // namespace spa::train

@@ -104,6 +104,10 @@ struct TrainOptions {
   // distances (the sheet stays a surface). Far pieces under garment_min_area m^2 are ignored.
   double garment_density = 0, garment_distance = 0.02, garment_sigma = 0.06, garment_min_area = 0.002;
   double garment_lbs = 1.0, garment_surface = 1.0;
+  // With garment points, body faces farther than garment_hide_distance (m) from the template scan
+  // are hidden under the garment (hidden_body_faces) and get no body points: the budget goes to
+  // the visible body. 0 keeps them.
+  double garment_hide_distance = 0.03;
   // Partial scans (geometry/open_boundary.h): with scan_holes, an avatar point whose closest
   // point on its training scan lies on the scan's open boundary (a hole's rim: soles cut at the
   // floor, unseen faces) and is farther than scan_hole_distance (m) gets no avatar-to-scan pull
