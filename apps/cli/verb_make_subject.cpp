@@ -36,6 +36,9 @@ int verb_make_subject(const Args& args) {
   app.add_option("--formats", o.formats, "mesh folders to write: any of pkl, ply, obj")->capture_default_str();
   app.add_option("--gender", o.gender, "written to gender.txt")->capture_default_str();
   app.add_option("--amplitude", o.pose_amplitude, "scale of the motion (0 = relaxed A-pose)")->capture_default_str();
+  app.add_option("--folds", o.fold_scale, "scale of the pose-dependent garment folds and skirt pleats (0 = none)")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
   add_common_options(app, common);
   if (auto rc = parse_args(app, args)) return *rc;
   apply_common_options(common);

@@ -391,7 +391,7 @@ MatX3f pose_clothed(const ClothedTemplate& t, const body::SmplxOutput& out, cons
     float off = t.thickness[v];
     const int d = t.fold_driver[static_cast<size_t>(v)];
     if (d >= 0) {
-      const float amp = std::min(0.004f * drive[d], 0.006f) * t.fold_mask[v];
+      const float amp = t.options.fold_scale * std::min(0.004f * drive[d], 0.006f) * t.fold_mask[v];
       off += amp * (0.5f + 0.5f * std::sin(2 * kPi * t.fold_coord[v] / wavelength[d] + 2.0f * drive[d]));
     }
     x.row(v) += off * t.body_normals.row(v);
@@ -403,7 +403,7 @@ MatX3f pose_clothed(const ClothedTemplate& t, const body::SmplxOutput& out, cons
     for (int64_t i = 0; i < ns; ++i) {
       const int64_t v = t.num_body + i;
       const float a = t.skirt_angle[i], depth = t.skirt_depth[i];
-      const float pleat = 0.008f * depth * swing * std::sin(12 * a + 3 * swing);
+      const float pleat = t.options.fold_scale * 0.008f * depth * swing * std::sin(12 * a + 3 * swing);
       x.row(v) = t.rest.row(v) + pleat * t.skirt_radial.row(i);
     }
   }

@@ -23,6 +23,7 @@ struct ClothingOptions {
                                     // hair + shoes) or "none" (the body itself: minimal preset)
   int64_t target_faces = 0;         // refine the body mesh up to this many faces (0: model resolution)
   uint64_t seed = 0;                // colours and pattern variation
+  float fold_scale = 1;             // scale of the pose-dependent folds and skirt pleats (0 = none)
 };
 
 struct ClothedTemplate {

@@ -119,8 +119,9 @@ void make_subject(const body::SmplxModel& model, const fs::path& model_path, con
             "make_subject: need at least one take (train_takes = {}, test_takes = {})", o.train_takes, o.test_takes);
   SPA_CHECK(o.frames >= 1 && o.test_frames >= 1, "make_subject: frames ({}) and test_frames ({}) must be >= 1", o.frames,
             o.test_frames);
-  SPA_CHECK(o.noise_mm >= 0 && o.holes >= 0 && o.debris >= 0,
-            "make_subject: noise ({} mm), holes ({}) and debris ({}) must be >= 0", o.noise_mm, o.holes, o.debris);
+  SPA_CHECK(o.noise_mm >= 0 && o.holes >= 0 && o.debris >= 0 && o.fold_scale >= 0,
+            "make_subject: noise ({} mm), holes ({}), debris ({}) and fold_scale ({}) must be >= 0", o.noise_mm, o.holes,
+            o.debris, o.fold_scale);
   const std::vector<std::string> formats = split_csv(o.formats);
   SPA_CHECK(!formats.empty(), "make_subject: no mesh formats given (use any of pkl, ply, obj)");
   bool want_pkl = false, want_ply = false, want_obj = false;
@@ -143,6 +144,7 @@ void make_subject(const body::SmplxModel& model, const fs::path& model_path, con
   co.outfit = o.preset == "clothed" ? "trousers" : o.preset == "clothed-loose" ? "dress" : "none";
   co.target_faces = o.preset == "minimal" ? 0 : o.faces;
   co.seed = o.seed;
+  co.fold_scale = static_cast<float>(o.fold_scale);
   const detail::ClothedTemplate tpl = build_clothed_template(model, betas, mouth_vertex_ids(model), co);
   const detail::AtlasLayout atlas = detail::layout_atlas(tpl.faces.rows(), o.atlas_size);
   const Image texture = detail::bake_atlas(tpl, atlas);
@@ -323,6 +325,7 @@ void make_subject(const body::SmplxModel& model, const fs::path& model_path, con
   meta["atlas_size"] = texture.width;
   meta["noise_mm"] = o.noise_mm;
   meta["holes"] = o.holes;
+  meta["fold_scale"] = o.fold_scale;
   meta["capture"] = o.capture;
   if (o.capture) meta["debris"] = o.debris;
   meta["fps"] = o.fps;

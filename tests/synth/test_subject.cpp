@@ -126,6 +126,37 @@ TEST(Subject, ClothedHasGarmentsAwayFromTheBodyAndBareSkinOnIt) {
   EXPECT_GT(hand_ok, hand_n * 9 / 10);
 }
 
+// fold_scale 0: the same subject without its pose-dependent folds. Bare skin is the posed body in
+// both; the garments move by at most the folds' largest amplitude (6 mm) and, in a posed frame,
+// by more than scanner-noise size somewhere.
+TEST(Subject, FoldScaleZeroRemovesOnlyTheGarmentsPoseDependentFolds) {
+  spa::test::TempDir dir("spa_subject_folds");
+  synth::SubjectOptions o = test::tiny_subject_options("clothed");
+  o.formats = "ply";
+  o.test_takes = 0;
+  o.fold_scale = 0;
+  synth::make_subject(tiny_model(), "synthetic(3000)", dir.path() / "flat", o);
+  const fs::path folded = tiny_subject("clothed");
+  const Mesh canon = io::read_ply(folded / "gt/canonical_scan.ply");
+  const VecXf& material = canon.vertex_properties.at("material");
+  for (int f = 0; f < o.frames; ++f) {
+    const std::string name = fmt::format("meshes_ply/mesh-f{:05d}.ply", f + 1);
+    const Mesh a = io::read_ply(folded / "train/Take1" / name), b = io::read_ply(dir.path() / "flat/train/Take1" / name);
+    ASSERT_EQ(a.num_vertices(), b.num_vertices());
+    float skin = 0, garment = 0;
+    for (int64_t v = 0; v < a.num_vertices(); ++v) {
+      const float d = (a.vertices.row(v) - b.vertices.row(v)).norm();
+      if (material[v] == 0) skin = std::max(skin, d);
+      if (material[v] == 1 || material[v] == 2) garment = std::max(garment, d);
+    }
+    EXPECT_LT(skin, 1e-6f) << name;
+    EXPECT_LT(garment, 0.0061f) << name;
+    EXPECT_GT(garment, 0.0005f) << name << ": the folded subject should have folds";
+  }
+  o.fold_scale = -1;
+  EXPECT_THROW(synth::make_subject(tiny_model(), "synthetic(3000)", dir.path() / "bad", o), Error);
+}
+
 TEST(Subject, LooseAndMinimalPresets) {
   {
     const fs::path root = tiny_subject("clothed-loose");

@@ -28,6 +28,8 @@ struct SubjectOptions {
   int debris = 30;          // with capture: floating triangles and as many fins per scan
   double fps = 30;
   double pose_amplitude = 1.0;
+  double fold_scale = 1.0;  // pose-dependent garment folds and skirt pleats (0 = none: every frame is
+                            // the canonical clothed surface skinned, a control for pose-dependent detail)
   std::string formats = "pkl,ply";  // any of pkl, ply, obj (meshes_obj: OBJ + MTL + JPEG atlas)
   std::string gender = "neutral";
   double shape_scale = 1.0;  // spread of the random subject betas
