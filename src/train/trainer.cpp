@@ -695,6 +695,10 @@ void Trainer::begin_stage(int stage) {
           hidden_area += areas[static_cast<int64_t>(f)];
         }
       }
+      SPA_CHECK(hidden_area < 0.9 * area,
+                "garment points: {:.1f} % of the body's surface is farther than garment_hide_distance = {} m from the "
+                "template scan; is the scan aligned with its SMPL-X fit? (0 turns the hiding off)",
+                100.0 * hidden_area / std::max(area, 1e-12), o_.garment_hide_distance);
       log::info("garment points: {:.1f} % of the body's surface lies farther than {} m from the template scan "
                 "(under the garment) and gets no body points", 100.0 * hidden_area / std::max(area, 1e-12),
                 o_.garment_hide_distance);
