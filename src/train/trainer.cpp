@@ -683,10 +683,10 @@ void Trainer::begin_stage(int stage) {
     }
     if (garment_.size() > 0 && o_.garment_hide_distance > 0) {
       const MatX3i faces = to_matx3i(model_.faces());
-      const std::vector<uint8_t> hidden =
-          hidden_body_faces(template_scan_, to_matx3f(smplx_template_), faces, o_.garment_hide_distance);
+      const MatX3f body = to_matx3f(smplx_template_);
+      const std::vector<uint8_t> hidden = hidden_body_faces(template_scan_, body, faces, o_.garment_hide_distance);
       if (so.face_weights.empty()) so.face_weights.assign(hidden.size(), 1.0f);
-      const VecXf areas = face_areas(to_matx3f(smplx_template_), faces);
+      const VecXf areas = face_areas(body, faces);
       double hidden_area = 0, area = 0;
       for (size_t f = 0; f < hidden.size(); ++f) {
         area += areas[static_cast<int64_t>(f)];
