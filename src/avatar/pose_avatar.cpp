@@ -39,7 +39,16 @@ Deformed deform_points(nn::DeltaNet& delta_net, nn::LbsNet& lbs_net, const torch
   SPA_CHECK(cond.dim() == 2 && cond.size(0) == B, "deform_points: cond must be [{},C], got {}", B, shape_str(cond.sizes()));
   Deformed d;
   if (o.use_delta) {
-    auto out = delta_net->forward(x, cond);
+    torch::Tensor attention;
+    if (delta_net->options().pose_attention == "skinning") {
+      // Which joints each point sees, from its skinning at the template position: fixed for a
+      // trained avatar, and without gradient in training (LBSNet learns the skinning, not this).
+      torch::NoGradGuard no_grad;
+      auto w = lbs_net->forward(points.dim() == 2 ? points.unsqueeze(0) : points);  // [1 or B,N,J]
+      if (!o.fixed.empty()) w = o.fixed.blend(w);
+      attention = nn::skinning_pose_attention(points.dim() == 2 ? w.squeeze(0) : w, lbs_net->softmax().parents());
+    }
+    auto out = delta_net->forward(x, cond, attention);
     d.offset = out.offset;
     d.canonical = x + d.offset;
     // eq. (3): the normal turns with the predicted rotation (axis-angle, METHOD.md section 3).

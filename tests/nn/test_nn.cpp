@@ -186,6 +186,84 @@ TEST(Networks, OutputShapes) {
   EXPECT_TRUE((rgb >= 0).all().item<bool>() && (rgb <= 1).all().item<bool>());
 }
 
+// Attention of one point whose skinning is `w` (bone -> weight), by the rule of delta_net.h.
+std::vector<float> attention_of(const std::vector<std::pair<int, float>>& w) {
+  auto weights = torch::zeros({55});
+  for (auto [k, v] : w) weights[k] = v;
+  auto a = skinning_pose_attention(weights, kSmplxParents);
+  EXPECT_EQ(a.sizes(), (std::vector<int64_t>{21}));
+  return std::vector<float>(a.data_ptr<float>(), a.data_ptr<float>() + 21);
+}
+
+// Pose joints (1..21) with a given attention, all others 0.
+std::vector<float> expected_attention(const std::vector<std::pair<int, float>>& joints) {
+  std::vector<float> e(21, 0.0f);
+  for (auto [j, v] : joints) e[static_cast<size_t>(j - 1)] = v;
+  return e;
+}
+
+TEST(PoseAttention, FollowsTheKinematicTree) {
+  // SMPL-X's tree: 1 L hip (parent pelvis 0), 4 L knee (parent 1), 7 L ankle (parent 4); 18 L
+  // elbow -> 20 L wrist -> 25 L index1 -> 26 L index2; 12 neck -> 15 head -> 22 jaw.
+  EXPECT_EQ(attention_of({{4, 1}}), expected_attention({{1, 1}, {4, 1}, {7, 1}}));    // shin: hip, knee, ankle
+  EXPECT_EQ(attention_of({{0, 1}}), expected_attention({{1, 1}, {2, 1}, {3, 1}}));    // pelvis: its three children
+  EXPECT_EQ(attention_of({{26, 1}}), expected_attention({{18, 1}, {20, 1}}));         // a finger stands for the wrist
+  EXPECT_EQ(attention_of({{22, 1}}), expected_attention({{12, 1}, {15, 1}}));         // the jaw for the head
+  // Half thigh, half shin: the hip and the knee fully seen (1/2 + 1/2), the ankle by the shin's half,
+  // the pelvis's other children (right hip, spine) not at all.
+  EXPECT_EQ(attention_of({{1, 0.5f}, {4, 0.5f}}), expected_attention({{1, 1}, {4, 1}, {7, 0.5f}}));
+  // Batched shapes keep their leading dimensions.
+  auto w = torch::softmax(torch::randn({2, 7, 55}), -1);
+  auto a = skinning_pose_attention(w, kSmplxParents);
+  EXPECT_EQ(a.sizes(), (std::vector<int64_t>{2, 7, 21}));
+  EXPECT_TRUE((a >= 0).all().item<bool>() && (a <= 1).all().item<bool>());
+  EXPECT_THROW(skinning_pose_attention(torch::zeros({3, 54}), kSmplxParents), std::exception);
+}
+
+TEST(PoseAttention, DeltaNetSeesOnlyTheAttendedJoints) {
+  torch::manual_seed(3);
+  DeltaNetOptions o;
+  o.width = 32;
+  o.depth = 4;
+  DeltaNet global(o);
+  o.pose_attention = "skinning";
+  DeltaNet local(o);
+  {
+    torch::NoGradGuard no_grad;
+    for (auto& kv : global->named_parameters()) local->named_parameters()[kv.key()].copy_(kv.value());
+  }
+  auto x = torch::rand({2, 3, 3});
+  auto pose = torch::randn({2, 63});
+  auto expr = torch::randn({2, 10});
+  auto cond = delta_condition(pose, expr);
+  // Point 0 sees every joint, point 1 none, point 2 only the left knee (joint 4, entries 9..11).
+  auto att = torch::zeros({3, 21});
+  att[0].fill_(1);
+  att[2][3] = 1;
+  auto out = local->forward(x, cond, att);
+  auto full = global->forward(x, cond);
+  auto no_pose = global->forward(x, delta_condition(torch::zeros({2, 63}), expr));
+  auto knee_pose = torch::zeros({2, 63});
+  knee_pose.narrow(1, 9, 3).copy_(pose.narrow(1, 9, 3));
+  auto knee = global->forward(x, delta_condition(knee_pose, expr));
+  auto row = [](const torch::Tensor& t, int n) { return t.select(1, n); };
+  EXPECT_TRUE(torch::allclose(row(out.offset, 0), row(full.offset, 0), 1e-5, 1e-6));
+  EXPECT_TRUE(torch::allclose(row(out.offset, 1), row(no_pose.offset, 1), 1e-5, 1e-6));
+  EXPECT_TRUE(torch::allclose(row(out.offset, 2), row(knee.offset, 2), 1e-5, 1e-6));
+  EXPECT_TRUE(torch::allclose(row(out.rotation, 2), row(knee.rotation, 2), 1e-5, 1e-6));
+  // [B,N,P] attention gives the same; a missing or mis-shaped one is refused.
+  auto out_b = local->forward(x, cond, att.unsqueeze(0).expand({2, 3, 21}));
+  EXPECT_TRUE(torch::allclose(out_b.offset, out.offset, 1e-6, 1e-7));
+  EXPECT_THROW(local->forward(x, cond), std::exception);
+  EXPECT_THROW(local->forward(x, cond, torch::ones({3, 20})), std::exception);
+  EXPECT_THROW(local->forward(x, cond, torch::ones({4, 21})), std::exception);
+  // Options: the two values only, and the pose must be in the condition.
+  EXPECT_EQ(DeltaNetOptions::from_json(Json{{"pose_attention", "skinning"}}).pose_attention, "skinning");
+  EXPECT_EQ(DeltaNetOptions::from_json(Json::object()).pose_attention, "global");  // older avatars
+  EXPECT_THROW(DeltaNetOptions::from_json(Json{{"pose_attention", "local"}}), std::exception);
+  EXPECT_THROW(DeltaNetOptions::from_json(Json{{"pose_attention", "skinning"}, {"cond_in_dim", 0}}), std::exception);
+}
+
 TEST(Networks, OptionsJsonRoundTrip) {
   DeltaNetOptions o;
   o.width = 64;

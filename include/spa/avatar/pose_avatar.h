@@ -40,7 +40,8 @@ struct Deformed {
   torch::Tensor normals;    // [B,N,3] posed, unit
 };
 
-// The deformation chain with gradients (no guard inside).
+// The deformation chain with gradients (no guard inside). With DeltaNet's pose_attention
+// "skinning", each point's attention comes from LBSNet (and `fixed`) at its template position.
 //   points, normals: [N,3] or [B,N,3] template-space oriented points
 //   cond: [B,C] from delta_condition; bones: [B,J,4,4] from relative_bone_transforms
 Deformed deform_points(nn::DeltaNet& delta_net, nn::LbsNet& lbs_net, const torch::Tensor& points,
