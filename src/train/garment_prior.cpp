@@ -106,6 +106,7 @@ GarmentPrior garment_prior(const Mesh& scan, const MatX3f& body_vertices, const 
   const MatXf w = diffuse_skinning(s.points, distances_to(body, s.points), body_vertices, body_weights, o.sigma);
   const std::vector<int> parts = body::vertex_parts_from_weights(w);
   g.positions = to_tensor(s.points);
+  g.normals = to_tensor(s.normals);
   g.weights = torch::from_blob(const_cast<float*>(w.data()), {w.rows(), w.cols()}, torch::kFloat32).clone();
   g.labels = torch::tensor(std::vector<int64_t>(parts.begin(), parts.end()), torch::kInt64);
   return g;

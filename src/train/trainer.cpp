@@ -616,6 +616,10 @@ LossRow Trainer::step_semantic(torch::optim::Optimizer& opt, int64_t step) {
   auto m = torch::mse_loss(sem_points_, semantic_.positions);
   auto total = o_.semantic_chamfer * c + o_.semantic_emd * e + o_.semantic_start * m;
   total.backward();
+  // Garment points were seeded on the template scan and stay where they are: pulled by both walls
+  // of a thin garment they would settle midway (1.5 mm into a 3 mm skirt, measured), where the
+  // mesher cancels the two walls. They still take their share of the scan in the matching.
+  if (const int64_t G = garment_.size(); G > 0) sem_points_.mutable_grad().narrow(0, N - G, G).zero_();
   opt.step();
   return {{"total", total.item<double>()}, {"chamfer", c.item<double>()}, {"emd", e.item<double>()},
           {"start_mse", m.item<double>()}};
@@ -767,6 +771,8 @@ void Trainer::end_stage(int stage) {
       col.row(i) = has_c ? Eigen::RowVector3f(dense.colors.row(j)) : Eigen::RowVector3f(0.5f, 0.5f, 0.5f);
     }
     sem_normals_ = to_t(nrm);
+    // A garment point's normal is its own face's: the nearest sample may lie on the other wall.
+    if (const int64_t G = garment_.size(); G > 0) sem_normals_.narrow(0, pts.rows() - G, G).copy_(garment_.normals);
     sem_colors_ = to_t(col);
   }
 }

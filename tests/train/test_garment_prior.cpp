@@ -175,6 +175,34 @@ TEST(GarmentPoints, TinyRunOnASkirtKeepsTheSkirtCovered) {
   EXPECT_EQ((without.avatar.face_ids < 0).sum().item<int64_t>(), 0);
   // The reloaded avatar keeps them.
   EXPECT_EQ(avatar::Avatar::load(w.dir / "with").num_points(), with.avatar.num_points());
+  // Garment points stay on their seeds, on the template scan (the first training frame, translation
+  // removed), with the normal of the face they lie on: fitted like the body's they settled midway
+  // between a thin garment's two walls, and the mesher cancelled the walls there.
+  {
+    const auto sub = data::open_xhumans(w.subject);
+    auto tf = data::load_frame(sub.train.at(0), w.model);
+    const Eigen::RowVector3f t(tf.params.transl[0][0].item<float>(), tf.params.transl[0][1].item<float>(),
+                               tf.params.transl[0][2].item<float>());
+    tf.scan.vertices.rowwise() -= t;
+    const geometry::ClosestPointQuery scan(tf.scan.vertices, tf.scan.faces);
+    const MatX3f P = to_matx3f(with.avatar.points), Nrm = to_matx3f(with.avatar.normals);
+    const auto fid = with.avatar.face_ids.accessor<int64_t, 1>();
+    int64_t checked = 0, off = 0, flipped = 0;
+    for (int64_t i = 0; i < P.rows(); ++i) {
+      if (fid[i] >= 0) continue;
+      const auto hit = scan.query(P.row(i).transpose());
+      const auto& F = tf.scan.faces;
+      const Eigen::Vector3f a = tf.scan.vertices.row(F(hit.face, 0)), b = tf.scan.vertices.row(F(hit.face, 1)),
+                            c = tf.scan.vertices.row(F(hit.face, 2));
+      const Eigen::Vector3f fn = (b - a).cross(c - a).normalized();
+      off += hit.distance > 1e-4f;
+      flipped += fn.dot(Nrm.row(i).transpose()) < 0;  // the other wall's normal
+      ++checked;
+    }
+    EXPECT_EQ(checked, garment);
+    EXPECT_EQ(off, 0) << "garment points moved off the template scan";
+    EXPECT_EQ(flipped, 0) << "garment points whose normal is not their face's";
+  }
   const double cov_with = garment_coverage_mm(w, with.avatar), cov_without = garment_coverage_mm(w, without.avatar);
   std::cout << "skirt coverage on test poses: " << cov_with << " mm with garment points, " << cov_without
             << " mm without\n";

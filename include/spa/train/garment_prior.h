@@ -29,6 +29,7 @@ struct GarmentOptions {
 struct GarmentPrior {
   std::vector<uint8_t> far_face;  // [F] 1 where a template-scan face is garment
   torch::Tensor positions;        // [G,3] points on the garment (template space)
+  torch::Tensor normals;          // [G,3] unit normal of the scan face each point lies on
   torch::Tensor weights;          // [G,J] diffused skinning weights (rows sum to 1)
   torch::Tensor labels;           // [G] int64 part ids
   double far_area = 0, body_area = 0;  // m^2
