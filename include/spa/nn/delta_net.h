@@ -36,8 +36,8 @@ struct DeltaNetOptions {
   // Which joints' rotations each point sees. "global" (ref): the whole body pose, the same code for
   // every point. "skinning" (after SCANimate's pose attention): a point sees only the joints of
   // its own bones and their neighbours in the tree (skinning_pose_attention), so that with a few
-  // dozen training frames a trouser fold learns to follow the knee instead of whatever other joint
-  // happened to move with it.
+  // dozen training frames a fold cannot latch onto a joint that merely moved with the knee.
+  // Measured at the cpu preset on two subjects: NC unchanged (docs/BENCHMARKS.md "Hands").
   std::string pose_attention = "global";
 
   // Missing keys keep the defaults; unknown keys and wrong types throw, naming the key.
