@@ -38,9 +38,12 @@ def read_points(path):
 def main():
     if len(sys.argv) not in (3, 5):
         sys.exit(__doc__)
-    av = np.load(sys.argv[1] + "/avatar.npz")
-    p0, n0, garment = av["points"].astype(float), av["normals"].astype(float), av["face_ids"] < 0
-    p1, n1 = read_points(sys.argv[2])
+    try:
+        av = np.load(sys.argv[1] + "/avatar.npz")
+        p0, n0, garment = av["points"].astype(float), av["normals"].astype(float), av["face_ids"] < 0
+        p1, n1 = read_points(sys.argv[2])
+    except (OSError, KeyError, StopIteration, ValueError) as e:
+        sys.exit(f"garment_wall_pairs: cannot read {sys.argv[1]}/avatar.npz or {sys.argv[2]}: {e}")
     if len(p1) != len(p0):
         sys.exit(f"{sys.argv[2]}: {len(p1)} points, the avatar has {len(p0)}")
     g = np.flatnonzero(garment)
