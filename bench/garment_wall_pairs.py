@@ -17,21 +17,14 @@ import sys
 import numpy as np
 from scipy.spatial import cKDTree
 
-from normal_error_by_height import read_ply, sample
+from normal_error_by_height import read_ply, read_ply_elements, sample
 
 
 def read_points(path):
-    """x, y, z, nx, ny, nz (float32), r, g, b (uint8), label (int32): spa animate --points."""
-    with open(path, "rb") as f:
-        header = []
-        while not header or header[-1] != "end_header":
-            header.append(f.readline().decode().strip())
-        n = int(next(l for l in header if l.startswith("element vertex")).split()[2])
-        dt = np.dtype([("x", "<f4"), ("y", "<f4"), ("z", "<f4"), ("nx", "<f4"), ("ny", "<f4"), ("nz", "<f4"),
-                       ("r", "u1"), ("g", "u1"), ("b", "u1"), ("l", "<i4")])
-        a = np.frombuffer(f.read(dt.itemsize * n), dtype=dt)
-    p = np.stack([a["x"], a["y"], a["z"]], 1).astype(float)
-    nrm = np.stack([a["nx"], a["ny"], a["nz"]], 1).astype(float)
+    """Positions and unit normals [N,3] of a point cloud PLY (spa animate --points)."""
+    v = read_ply_elements(path)["vertex"]
+    p = np.stack([v["x"], v["y"], v["z"]], 1).astype(float)
+    nrm = np.stack([v["nx"], v["ny"], v["nz"]], 1).astype(float)
     return p, nrm / np.linalg.norm(nrm, axis=1, keepdims=True)
 
 
@@ -42,7 +35,7 @@ def main():
         av = np.load(sys.argv[1] + "/avatar.npz")
         p0, n0, garment = av["points"].astype(float), av["normals"].astype(float), av["face_ids"] < 0
         p1, n1 = read_points(sys.argv[2])
-    except (OSError, KeyError, StopIteration, ValueError) as e:
+    except (OSError, KeyError, ValueError) as e:
         sys.exit(f"garment_wall_pairs: cannot read {sys.argv[1]}/avatar.npz or {sys.argv[2]}: {e}")
     if len(p1) != len(p0):
         sys.exit(f"{sys.argv[2]}: {len(p1)} points, the avatar has {len(p0)}")

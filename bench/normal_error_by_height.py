@@ -21,7 +21,8 @@ TYPES = {'float': '<f4', 'float32': '<f4', 'double': '<f8', 'float64': '<f8', 'u
          'int': '<i4', 'int32': '<i4', 'uint': '<u4', 'uint32': '<u4'}
 
 
-def read_ply(path):
+def read_ply_elements(path):
+    """Every element of a binary little-endian PLY: name -> structured array (faces: [F,3] int64)."""
     with open(path, 'rb') as f:
         header = []
         while not header or header[-1] != 'end_header':
@@ -48,6 +49,14 @@ def read_ply(path):
             else:
                 dt = np.dtype([(p[1], TYPES[p[0]]) for p in props])
                 out[name] = np.frombuffer(f.read(dt.itemsize * n), dtype=dt)
+    return out
+
+
+def read_ply(path):
+    """A triangle mesh: vertices [V,3] float64, faces [F,3] int64."""
+    out = read_ply_elements(path)
+    if 'face' not in out:
+        sys.exit(f'{path}: no face element (a point cloud, not a mesh)')
     v = out['vertex']
     return np.stack([v['x'], v['y'], v['z']], 1).astype(np.float64), out['face']
 

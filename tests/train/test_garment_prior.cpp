@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include "spa/avatar/pose_avatar.h"
+#include "spa/core/mesh.h"
 #include "spa/core/torch_eigen.h"
 #include "spa/data/xhumans.h"
 #include "spa/geometry/closest_point.h"
@@ -185,18 +186,15 @@ TEST(GarmentPoints, TinyRunOnASkirtKeepsTheSkirtCovered) {
                                tf.params.transl[0][2].item<float>());
     tf.scan.vertices.rowwise() -= t;
     const geometry::ClosestPointQuery scan(tf.scan.vertices, tf.scan.faces);
+    const MatX3f face_normals = per_face_normals(tf.scan.vertices, tf.scan.faces);
     const MatX3f P = to_matx3f(with.avatar.points), Nrm = to_matx3f(with.avatar.normals);
     const auto fid = with.avatar.face_ids.accessor<int64_t, 1>();
     int64_t checked = 0, off = 0, flipped = 0;
     for (int64_t i = 0; i < P.rows(); ++i) {
       if (fid[i] >= 0) continue;
       const auto hit = scan.query(P.row(i).transpose());
-      const auto& F = tf.scan.faces;
-      const Eigen::Vector3f a = tf.scan.vertices.row(F(hit.face, 0)), b = tf.scan.vertices.row(F(hit.face, 1)),
-                            c = tf.scan.vertices.row(F(hit.face, 2));
-      const Eigen::Vector3f fn = (b - a).cross(c - a).normalized();
       off += hit.distance > 1e-4f;
-      flipped += fn.dot(Nrm.row(i).transpose()) < 0;  // the other wall's normal
+      flipped += face_normals.row(hit.face).dot(Nrm.row(i)) < 0;  // the other wall's normal
       ++checked;
     }
     EXPECT_EQ(checked, garment);
