@@ -53,9 +53,13 @@ void send_all(int fd, const char* data, size_t n) {
   }
 }
 
+// no-cache, not no-store: the browser still refetches every time (no validators are sent), but
+// chromium reports a no-store body that a stream reader read to the end in more than one piece
+// as aborted (net::ERR_ABORTED in the browser test; 14 of 20 such fetches, 0 of 60 with no-cache
+// or arrayBuffer(): web/tests/no_store_abort_repro.mjs).
 void reply(int fd, int code, const std::string& reason, const std::string& type, const std::string& body, bool head) {
   const std::string header = fmt::format(
-      "HTTP/1.1 {} {}\r\nContent-Type: {}\r\nContent-Length: {}\r\nCache-Control: no-store\r\nConnection: close\r\n\r\n",
+      "HTTP/1.1 {} {}\r\nContent-Type: {}\r\nContent-Length: {}\r\nCache-Control: no-cache\r\nConnection: close\r\n\r\n",
       code, reason, type, body.size());
   send_all(fd, header.data(), header.size());
   if (!head) send_all(fd, body.data(), body.size());

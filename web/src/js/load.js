@@ -6,8 +6,15 @@ import { GLTFLoader } from 'three/addons/loaders/GLTFLoader.js';
 // One colour per SMPL-X part id (spa/body/parts.h); ids past the list wrap around.
 const PALETTE = [0xe6194b, 0x3cb44b, 0x4363d8, 0xf58231, 0x911eb4, 0x46f0f0, 0xf032e6, 0xbcf60c, 0xfabebe, 0x008080];
 
+// The file is read with fetch + arrayBuffer(), not GLTFLoader.load: three's FileLoader reads the
+// body chunk by chunk through a stream reader (for progress events), and chromium then reports a
+// no-store response that arrived whole as aborted (net::ERR_ABORTED; playwright issue #42742;
+// web/tests/no_store_abort_repro.mjs), which other servers than spa view may send.
 export async function loadGlb(url) {
-  const gltf = await new GLTFLoader().loadAsync(url);
+  const res = await fetch(url);
+  if (!res.ok) throw new Error(`${url}: HTTP ${res.status} ${res.statusText}`);
+  const data = await res.arrayBuffer();
+  const gltf = await new GLTFLoader().parseAsync(data, new URL('.', new URL(url, document.baseURI)).href);
   const meshes = [];
   gltf.scene.traverse((o) => { if (o.isMesh) meshes.push(o); });
   if (!meshes.length) throw new Error(`${url}: no mesh in the file`);
