@@ -1,7 +1,9 @@
 #include "spa/train/garment_prior.h"
 
 #include <ATen/Parallel.h>
+#include <Eigen/SparseCholesky>
 
+#include <algorithm>
 #include <cmath>
 #include <numeric>
 
@@ -81,11 +83,86 @@ MatXf diffuse_skinning(const MatX3f& points, const VecXf& distance, const MatX3f
   return out;
 }
 
+MatXf harmonic_skinning(const MatX3f& points, const MatXf& weights, const std::vector<uint8_t>& anchor, int k,
+                        int64_t* interpolated) {
+  const int64_t n = points.rows();
+  SPA_CHECK(weights.rows() == n && static_cast<int64_t>(anchor.size()) == n,
+            "harmonic_skinning: {} weight rows and {} anchor flags for {} points", weights.rows(), anchor.size(), n);
+  SPA_CHECK(k > 0, "harmonic_skinning: k = {} must be > 0", k);
+  if (interpolated) *interpolated = 0;
+  if (n == 0) return weights;
+  // The symmetric k-NN graph (an edge when either point is among the other's neighbours), without
+  // edges longer than twice the median k-th neighbour distance: a small piece's k nearest points
+  // can lie across a gap on another piece, and weights must not travel across it.
+  const geometry::KdTree tree(points);
+  const int kk = static_cast<int>(std::min<int64_t>(k + 1, n));
+  std::vector<int64_t> idx(static_cast<size_t>(n) * kk, -1);
+  std::vector<float> d2(static_cast<size_t>(n) * kk, 0.0f), kth(static_cast<size_t>(n), 0.0f);
+  for (int64_t i = 0; i < n; ++i) {
+    const int got = tree.knn(points.row(i).data(), kk, &idx[i * kk], &d2[i * kk]);
+    kth[i] = d2[i * kk + got - 1];
+  }
+  std::vector<float> sorted = kth;
+  std::nth_element(sorted.begin(), sorted.begin() + n / 2, sorted.end());
+  const float max_d2 = 4 * sorted[n / 2];
+  std::vector<std::vector<int64_t>> adj(static_cast<size_t>(n));
+  for (int64_t i = 0; i < n; ++i)
+    for (int q = 0; q < kk; ++q) {
+      const int64_t j = idx[i * kk + q];
+      if (j >= 0 && j != i && d2[i * kk + q] <= max_d2) adj[i].push_back(j), adj[j].push_back(i);
+    }
+  for (auto& a : adj) {
+    std::sort(a.begin(), a.end());
+    a.erase(std::unique(a.begin(), a.end()), a.end());
+  }
+  // Pieces of the graph without an anchor keep their rows (nothing to interpolate from).
+  std::vector<int64_t> parent(static_cast<size_t>(n));
+  std::iota(parent.begin(), parent.end(), 0);
+  for (int64_t i = 0; i < n; ++i)
+    for (const int64_t j : adj[i]) parent[find_root(parent, i)] = find_root(parent, j);
+  std::vector<uint8_t> anchored_piece(static_cast<size_t>(n), 0);
+  for (int64_t i = 0; i < n; ++i)
+    if (anchor[i]) anchored_piece[find_root(parent, i)] = 1;
+  std::vector<int64_t> unknown(static_cast<size_t>(n), -1);
+  int64_t m = 0;
+  for (int64_t i = 0; i < n; ++i)
+    if (!anchor[i] && anchored_piece[find_root(parent, i)]) unknown[i] = m++;
+  MatXf out = weights;
+  if (m == 0) return out;
+  // Graph Laplacian on the unknowns: deg(i) x_i - sum_{j unknown} x_j = sum_{j anchor} w_j.
+  std::vector<Eigen::Triplet<double>> t;
+  Eigen::MatrixXd rhs = Eigen::MatrixXd::Zero(m, weights.cols());
+  for (int64_t i = 0; i < n; ++i) {
+    const int64_t r = unknown[i];
+    if (r < 0) continue;
+    t.emplace_back(r, r, static_cast<double>(adj[i].size()));
+    for (const int64_t j : adj[i]) {
+      if (unknown[j] >= 0) t.emplace_back(r, unknown[j], -1.0);
+      else rhs.row(r) += weights.row(j).cast<double>();
+    }
+  }
+  Eigen::SparseMatrix<double> L(m, m);
+  L.setFromTriplets(t.begin(), t.end());
+  const Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> solver(L);
+  SPA_CHECK(solver.info() == Eigen::Success, "harmonic_skinning: the graph Laplacian of {} points is singular", m);
+  const Eigen::MatrixXd x = solver.solve(rhs);
+  for (int64_t i = 0; i < n; ++i) {
+    if (unknown[i] < 0) continue;
+    Eigen::RowVectorXd row = x.row(unknown[i]).cwiseMax(0.0);  // round-off only: harmonic rows are convex
+    out.row(i) = (row / std::max(row.sum(), 1e-12)).cast<float>();
+  }
+  if (interpolated) *interpolated = m;
+  return out;
+}
+
 GarmentPrior garment_prior(const Mesh& scan, const MatX3f& body_vertices, const MatX3i& body_faces,
                            const MatXf& body_weights, int64_t body_points, const GarmentOptions& o, uint64_t seed) {
   SPA_CHECK(o.density >= 0 && o.distance > 0 && o.sigma > 0 && o.min_area >= 0,
             "garment points: density {} and min_area {} must be >= 0, distance {} and sigma {} > 0", o.density,
             o.min_area, o.distance, o.sigma);
+  SPA_CHECK(o.skinning == "diffused" || o.skinning == "harmonic",
+            "garment points: skinning '{}': valid values are 'diffused' and 'harmonic'", o.skinning);
+  SPA_CHECK(o.anchor_band >= 0, "garment points: anchor_band {} must be >= 0", o.anchor_band);
   SPA_CHECK(body_points > 0, "garment points: body_points {} must be > 0", body_points);
   validate_mesh(scan, "garment points: template scan");
   GarmentPrior g;
@@ -103,7 +180,14 @@ GarmentPrior garment_prior(const Mesh& scan, const MatX3f& body_vertices, const 
   if (n == 0) return g;
   const geometry::SurfaceSamples s =
       geometry::sample_surface(scan, n, seed, std::vector<float>(g.far_face.begin(), g.far_face.end()));
-  const MatXf w = diffuse_skinning(s.points, distances_to(body, s.points), body_vertices, body_weights, o.sigma);
+  const VecXf dist = distances_to(body, s.points);
+  MatXf w = diffuse_skinning(s.points, dist, body_vertices, body_weights, o.sigma);
+  if (o.skinning == "harmonic") {
+    const auto reach = static_cast<float>(o.distance + o.anchor_band);
+    std::vector<uint8_t> anchor(static_cast<size_t>(n));
+    for (int64_t i = 0; i < n; ++i) anchor[i] = dist[i] <= reach;
+    w = harmonic_skinning(s.points, w, anchor, 8, &g.interpolated);
+  }
   const std::vector<int> parts = body::vertex_parts_from_weights(w);
   g.positions = to_tensor(s.points);
   g.normals = to_tensor(s.normals);

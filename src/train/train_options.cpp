@@ -19,7 +19,7 @@ namespace spa::train {
   X(color_autoencoder) X(ae_steps) X(ae_batch) X(ae_lr) X(ae_latent_l2) X(appearance_steps)        \
   X(appearance_epochs) X(appearance_points) X(knn) X(lr_features) X(w_color) X(checkpoint_every)   \
   X(stop_after) X(max_train_frames) X(mesh_format) X(hand_density) X(hand_lbs_reg) X(hand_offset_reg) X(hand_skinning) X(bare_hand_distance) \
-  X(garment_density) X(garment_distance) X(garment_sigma) X(garment_min_area) X(garment_lbs) X(garment_surface) X(garment_hide_distance) \
+  X(garment_density) X(garment_distance) X(garment_sigma) X(garment_min_area) X(garment_lbs) X(garment_surface) X(garment_hide_distance) X(garment_skinning) \
   X(scan_holes) X(scan_hole_distance)
 
 #define SPA_LOSS_FIELDS(X)                                                                        \
@@ -64,6 +64,8 @@ void TrainOptions::apply_json(const Json& j, const std::string& what) {
             "{}: garment_density ({}), garment_min_area ({}), garment_lbs ({}) and garment_surface ({}) must be >= 0, "
             "garment_distance ({}) and garment_sigma ({}) > 0", what, garment_density, garment_min_area, garment_lbs,
             garment_surface, garment_distance, garment_sigma);
+  SPA_CHECK(garment_skinning == "diffused" || garment_skinning == "harmonic",
+            "{}: garment_skinning = '{}': valid values are 'diffused' and 'harmonic'", what, garment_skinning);
   SPA_CHECK(garment_hide_distance >= 0 && std::isfinite(garment_hide_distance),
             "{}: garment_hide_distance is {}, expected a distance >= 0 (m; 0 keeps body points under garments)", what,
             garment_hide_distance);

@@ -301,12 +301,16 @@ void Trainer::prepare() {
     go.distance = o_.garment_distance;
     go.sigma = o_.garment_sigma;
     go.min_area = o_.garment_min_area;
+    go.skinning = o_.garment_skinning;
     const torch::Tensor wc = smplx_weights_.contiguous();
     const MatXf w = Eigen::Map<const MatXf>(wc.data_ptr<float>(), wc.size(0), wc.size(1));
     garment_ = garment_prior(template_scan_, to_matx3f(smplx_template_), to_matx3i(model_.faces()), w,
                              o_.semantic_points, go, seed_of(o_.seed, kSemantic, -2));
     log::info("garment points: {} on {:.4f} m^2 of the template scan farther than {} m from the body ({:.4f} m^2)",
               garment_.size(), garment_.far_area, go.distance, garment_.body_area);
+    if (go.skinning == "harmonic")
+      log::info("garment points: {} of {} take skinning weights interpolated along the garment from those within "
+                "{} m of the body", garment_.interpolated, garment_.size(), go.distance + go.anchor_band);
   }
 
   const auto& L = o_.loss;

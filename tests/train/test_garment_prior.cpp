@@ -1,5 +1,6 @@
 // Garment points (issue #21 section 2): the body's skinning weights diffuse outwards so a point
-// between two limbs blends both; only scan surface far from the body (and not debris) gets points,
+// between two limbs blends both; harmonic skinning carries the weights of a garment's anchors
+// along it (linearly along a strip); only scan surface far from the body (and not debris) gets points,
 // at the body's density; and a `tiny` run on a skirt subject keeps the posed skirt covered by
 // avatar points where the body-only avatar leaves it bare.
 #include <gtest/gtest.h>
@@ -45,6 +46,41 @@ TEST(GarmentPrior, DiffusedWeightsBlendTheLimbsAPointLiesBetween) {
   EXPECT_NEAR(out(0, 2), 0.5, 0.02);
   EXPECT_GT(out(1, 1), 0.95) << "a point on the left leg follows it";
   EXPECT_THROW(diffuse_skinning(p, d, legs, w, 0.0), Error);
+}
+
+// A strip 1 m long sampled every 2 cm, anchored at its two ends (x = 0 on joint 1, x = 1 on
+// joint 2): the harmonic interpolation along it is linear in x (the 1-D Laplace equation), whatever
+// the input rows of its inner points; a separate piece with no anchor keeps its own rows.
+TEST(GarmentPrior, HarmonicWeightsInterpolateAlongTheGarmentFromItsAnchors) {
+  const int nx = 51, ny = 4;
+  MatX3f p(nx * ny + 3, 3);
+  MatXf w = MatXf::Zero(p.rows(), kJ);
+  std::vector<uint8_t> anchor(static_cast<size_t>(p.rows()), 0);
+  for (int i = 0; i < nx; ++i)
+    for (int j = 0; j < ny; ++j) {
+      const int r = i * ny + j;
+      p.row(r) << 0.02f * i, 0.02f * j, 0.0f;
+      anchor[r] = i == 0 || i == nx - 1;
+      w(r, i == nx - 1 ? 2 : (i == 0 ? 1 : 9)) = 1;  // inner rows on joint 9: to be replaced
+    }
+  for (int q = 0; q < 3; ++q) {  // the loose piece, 1 m away
+    p.row(nx * ny + q) << 0.02f * q, 1.0f, 0.0f;
+    w(nx * ny + q, 5) = 1;
+  }
+  int64_t interpolated = 0;
+  const MatXf out = harmonic_skinning(p, w, anchor, 8, &interpolated);
+  EXPECT_EQ(interpolated, (nx - 2) * ny);
+  for (int i = 0; i < nx; ++i)
+    for (int j = 0; j < ny; ++j) {
+      const int r = i * ny + j;
+      ASSERT_NEAR(out.row(r).sum(), 1.0, 1e-5) << r;
+      ASSERT_NEAR(out(r, 2), i / (nx - 1.0), 0.03) << "x = " << 0.02 * i;
+      ASSERT_NEAR(out(r, 1), 1 - i / (nx - 1.0), 0.03) << "x = " << 0.02 * i;
+      ASSERT_NEAR(out(r, 9), 0.0, 1e-6);
+    }
+  for (int q = 0; q < 3; ++q) EXPECT_EQ(out(nx * ny + q, 5), 1.0f) << "no anchor: the input row stays";
+  EXPECT_THROW(harmonic_skinning(p, w, std::vector<uint8_t>(3, 0), 8), Error);
+  EXPECT_THROW(harmonic_skinning(p, w, anchor, 0), Error);
 }
 
 Mesh concat(const std::vector<Mesh>& parts) {
@@ -93,6 +129,8 @@ TEST(GarmentPrior, OnlyFarSurfaceGetsPointsAtTheBodysDensity) {
   EXPECT_EQ(g.labels.size(0), g.size());
   o.density = 0;
   EXPECT_EQ(garment_prior(scan, body.vertices, body.faces, w, body_points, o, 7).size(), 0);
+  o.skinning = "geodesic";
+  EXPECT_THROW(garment_prior(scan, body.vertices, body.faces, w, body_points, o, 7), Error);
 }
 
 // A slab "body" whose left half (x < 0) the scan shows, with a sheet 5 cm above the right half:

@@ -12,6 +12,7 @@
 #include <torch/torch.h>
 
 #include <cstdint>
+#include <string>
 #include <vector>
 
 #include "spa/core/mesh.h"
@@ -24,6 +25,13 @@ struct GarmentOptions {
   double distance = 0.02;  // metres from the body beyond which the scan counts as garment
   double sigma = 0.06;     // smallest width (std, metres) of the skinning diffusion; grows with the distance
   double min_area = 0.002; // m^2: smaller far pieces (capture debris, fins) get no points
+  // "diffused": every garment point takes diffuse_skinning's weights (a skirt's hem those of the
+  // thighs it hangs by). "harmonic": only the points at most distance + anchor_band from the
+  // body (where the garment meets it: a skirt's waistband, where it touches a thigh) take them;
+  // the rest interpolate them along the garment (harmonic_skinning), so a hem blends the waist
+  // it hangs from with the limbs it touches.
+  std::string skinning = "diffused";
+  double anchor_band = 0.01;  // metres
 };
 
 struct GarmentPrior {
@@ -33,6 +41,7 @@ struct GarmentPrior {
   torch::Tensor weights;          // [G,J] diffused skinning weights (rows sum to 1)
   torch::Tensor labels;           // [G] int64 part ids
   double far_area = 0, body_area = 0;  // m^2
+  int64_t interpolated = 0;            // points whose weights harmonic skinning interpolated
   int64_t size() const { return positions.defined() ? positions.size(0) : 0; }
 };
 
@@ -40,6 +49,16 @@ struct GarmentPrior {
 // [N]: w(p) = sum_v g(|p - v|) w_v / sum_v g, g Gaussian with std max(sigma, distance(p)).
 MatXf diffuse_skinning(const MatX3f& points, const VecXf& distance, const MatX3f& body_vertices,
                        const MatXf& body_weights, double sigma);
+
+// Weights [N,J] interpolated along a point cloud's surface: `anchor` points keep their row of
+// `weights`; the others take the harmonic interpolation of the anchors' over the symmetric k-
+// nearest-neighbour graph (unit edge weights, none longer than twice the median k-th neighbour
+// distance; every row a mean of its neighbours'; Pinocchio's
+// and bounded biharmonic skinning's idea, on a graph). Rows stay convex combinations of anchor
+// rows (sum 1, >= 0). A connected piece without an anchor keeps its input rows. Returns the count
+// of interpolated points through `interpolated` when given.
+MatXf harmonic_skinning(const MatX3f& points, const MatXf& weights, const std::vector<uint8_t>& anchor, int k,
+                        int64_t* interpolated = nullptr);
 
 // The garment of `scan` (template space) around the body (vertices [V,3], faces, weights [V,J],
 // all in the same space). body_points: the avatar's body samples, which set the density.

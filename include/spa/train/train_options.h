@@ -104,6 +104,10 @@ struct TrainOptions {
   // distances (the sheet stays a surface). Far pieces under garment_min_area m^2 are ignored.
   double garment_density = 0, garment_distance = 0.02, garment_sigma = 0.06, garment_min_area = 0.002;
   double garment_lbs = 1.0, garment_surface = 1.0;
+  // "diffused" (every garment point the diffused weights) or "harmonic" (those within 1 cm of
+  // the garment's contact with the body keep them, the rest interpolate them along the garment):
+  // GarmentOptions::skinning.
+  std::string garment_skinning = "diffused";
   // With garment points, body faces farther than garment_hide_distance (m) from the template scan
   // are hidden under the garment (hidden_body_faces) and get no body points: the budget goes to
   // the visible body. 0 keeps them.
