@@ -5,8 +5,10 @@
 // X-Avatar and SkiRT's coarse garment template, the template scan's surface farther than
 // `distance` from the body gets its own points, at the body's point density, seeded on the scan;
 // their skinning target is the body's weights diffused outwards (a Gaussian over body vertices
-// whose width grows with the distance, so a point between the legs blends both thighs and the
-// pelvis instead of picking one), and their label the part those weights give (parts.h's rule).
+// whose width grows with the distance, so a point between the legs blends both thighs instead of
+// picking one) where the garment meets the body, carried along the garment from there to the
+// rest (harmonic skinning: a hem follows the waist it hangs from as much as the thighs beside
+// it), and their label the part those weights give (parts.h's rule).
 // Shapes: F scan faces, G garment points, V body vertices, J joints.
 #pragma once
 #include <torch/torch.h>
@@ -30,7 +32,7 @@ struct GarmentOptions {
   // body (where the garment meets it: a skirt's waistband, where it touches a thigh) take them;
   // the rest interpolate them along the garment (harmonic_skinning), so a hem blends the waist
   // it hangs from with the limbs it touches.
-  std::string skinning = "diffused";
+  std::string skinning = "harmonic";
   double anchor_band = 0.01;  // metres
 };
 

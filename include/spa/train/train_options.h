@@ -99,15 +99,17 @@ struct TrainOptions {
   // Garment points (train/garment_prior.h, issue #21): where the template scan is farther than
   // garment_distance from the body, garment_density x the body's point density of extra points,
   // seeded on the scan (0 = none, the paper's avatar). Their skinning target is the body's weights
-  // diffused outwards (std at least garment_sigma), weighted garment_lbs in the LBS regulariser;
+  // diffused outwards (std at least garment_sigma; see garment_skinning), weighted garment_lbs in
+  // the LBS regulariser;
   // garment_surface weighs a term that keeps the garment's posed neighbours at their template
   // distances (the sheet stays a surface). Far pieces under garment_min_area m^2 are ignored.
   double garment_density = 0, garment_distance = 0.02, garment_sigma = 0.06, garment_min_area = 0.002;
   double garment_lbs = 1.0, garment_surface = 1.0;
-  // "diffused" (every garment point the diffused weights) or "harmonic" (those within 1 cm of
-  // the garment's contact with the body keep them, the rest interpolate them along the garment):
-  // GarmentOptions::skinning.
-  std::string garment_skinning = "diffused";
+  // "harmonic" (the garment points within 1 cm of the garment's contact with the body keep the
+  // diffused weights, the rest interpolate them along the garment) or "diffused" (every garment
+  // point the diffused weights; sessions 9-15): GarmentOptions::skinning. Harmonic measured
+  // better on two skirt subjects (docs/BENCHMARKS.md "Garment points").
+  std::string garment_skinning = "harmonic";
   // With garment points, body faces farther than garment_hide_distance (m) from the template scan
   // are hidden under the garment (hidden_body_faces) and get no body points: the budget goes to
   // the visible body. 0 keeps them.
