@@ -102,9 +102,8 @@ MatXf harmonic_skinning(const MatX3f& points, const MatXf& weights, const std::v
     const int got = tree.knn(points.row(i).data(), kk, &idx[i * kk], &d2[i * kk]);
     kth[i] = d2[i * kk + got - 1];
   }
-  std::vector<float> sorted = kth;
-  std::nth_element(sorted.begin(), sorted.begin() + n / 2, sorted.end());
-  const float max_d2 = 4 * sorted[n / 2];
+  std::nth_element(kth.begin(), kth.begin() + n / 2, kth.end());
+  const float max_d2 = 4 * kth[n / 2];
   std::vector<std::vector<int64_t>> adj(static_cast<size_t>(n));
   for (int64_t i = 0; i < n; ++i)
     for (int q = 0; q < kk; ++q) {

@@ -40,7 +40,7 @@ struct GarmentPrior {
   std::vector<uint8_t> far_face;  // [F] 1 where a template-scan face is garment
   torch::Tensor positions;        // [G,3] points on the garment (template space)
   torch::Tensor normals;          // [G,3] unit normal of the scan face each point lies on
-  torch::Tensor weights;          // [G,J] diffused skinning weights (rows sum to 1)
+  torch::Tensor weights;          // [G,J] skinning weights, diffused or harmonic (rows sum to 1)
   torch::Tensor labels;           // [G] int64 part ids
   double far_area = 0, body_area = 0;  // m^2
   int64_t interpolated = 0;            // points whose weights harmonic skinning interpolated
@@ -55,8 +55,8 @@ MatXf diffuse_skinning(const MatX3f& points, const VecXf& distance, const MatX3f
 // Weights [N,J] interpolated along a point cloud's surface: `anchor` points keep their row of
 // `weights`; the others take the harmonic interpolation of the anchors' over the symmetric k-
 // nearest-neighbour graph (unit edge weights, none longer than twice the median k-th neighbour
-// distance; every row a mean of its neighbours'; Pinocchio's
-// and bounded biharmonic skinning's idea, on a graph). Rows stay convex combinations of anchor
+// distance; every row a mean of its neighbours'; Pinocchio's and bounded biharmonic skinning's
+// idea, on a graph). Rows stay convex combinations of anchor
 // rows (sum 1, >= 0). A connected piece without an anchor keeps its input rows. Returns the count
 // of interpolated points through `interpolated` when given.
 MatXf harmonic_skinning(const MatX3f& points, const MatXf& weights, const std::vector<uint8_t>& anchor, int k,

@@ -105,7 +105,7 @@ struct TrainOptions {
   // distances (the sheet stays a surface). Far pieces under garment_min_area m^2 are ignored.
   double garment_density = 0, garment_distance = 0.02, garment_sigma = 0.06, garment_min_area = 0.002;
   double garment_lbs = 1.0, garment_surface = 1.0;
-  // "harmonic" (the garment points within 1 cm of the garment's contact with the body keep the
+  // "harmonic" (the garment points at most garment_distance + 1 cm from the body keep the
   // diffused weights, the rest interpolate them along the garment) or "diffused" (every garment
   // point the diffused weights; sessions 9-15): GarmentOptions::skinning. Harmonic measured
   // better on two skirt subjects (docs/BENCHMARKS.md "Garment points").
