@@ -1,6 +1,8 @@
 # Sources of the 'avatar' area (see docs/ARCHITECTURE.md).
 target_sources(spa_core PRIVATE
   ${CMAKE_CURRENT_SOURCE_DIR}/avatar.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/body_anchors.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/body_correctives.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/body_skinning.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/pose_avatar.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/semantic_samples.cpp

@@ -1,9 +1,8 @@
 #include "spa/avatar/body_skinning.h"
 
-#include <Eigen/Geometry>
-
 #include <algorithm>
 
+#include "spa/avatar/body_anchors.h"
 #include "spa/avatar/shape_str.h"
 #include "spa/core/error.h"
 #include "spa/core/torch_eigen.h"
@@ -77,36 +76,9 @@ FixedSkinning hand_skinning_of_points(const body::SmplxModel& model, const torch
 
 torch::Tensor closest_body_weights(const MatX3f& vertices, const MatX3f& body_vertices, const body::SmplxModel& model) {
   const MatX3i faces = to_matx3i(model.faces());
-  const geometry::ClosestPointQuery query(body_vertices, faces);
-  const auto hits = query.query_all(vertices);
-  const int64_t N = vertices.rows();
-  VecXi ids(N);
-  MatX3f bary(N, 3);
-  for (int64_t i = 0; i < N; ++i) {
-    const auto& h = hits[static_cast<size_t>(i)];
-    ids[i] = static_cast<int>(h.face);
-    // Barycentrics of the closest point in its triangle (area ratios, clamped); a triangle with
-    // (almost) no area, e.g. a collapsed fingertip cap, gives its nearest corner.
-    const Eigen::Vector3f a = body_vertices.row(faces(h.face, 0)), b = body_vertices.row(faces(h.face, 1)),
-                          c = body_vertices.row(faces(h.face, 2));
-    const Eigen::Vector3f n = (b - a).cross(c - a);
-    const float nn = n.squaredNorm();
-    const float longest = std::max({(b - a).squaredNorm(), (c - b).squaredNorm(), (a - c).squaredNorm()});
-    Eigen::Vector3f l = Eigen::Vector3f::Zero();
-    if (!(nn > 1e-6f * longest * longest)) {
-      const float d[3] = {(h.point - a).squaredNorm(), (h.point - b).squaredNorm(), (h.point - c).squaredNorm()};
-      l[static_cast<int>(std::min_element(d, d + 3) - d)] = 1.0f;
-    } else {
-      l[0] = (c - b).cross(h.point - b).dot(n) / nn;
-      l[1] = (a - c).cross(h.point - c).dot(n) / nn;
-      l[2] = 1.0f - l[0] - l[1];
-      l = l.cwiseMax(0.0f);
-      l /= std::max(l.sum(), 1e-12f);
-    }
-    bary.row(i) = l.transpose();
-  }
-  return interpolate_skinning(model.lbs_weights(), faces, std::vector<uint8_t>(static_cast<size_t>(faces.rows()), 1), ids,
-                              bary)
+  const auto hits = closest_body_points(vertices, body_vertices, faces);
+  return interpolate_skinning(model.lbs_weights(), faces, std::vector<uint8_t>(static_cast<size_t>(faces.rows()), 1),
+                              hits.faces, hits.barycentrics)
       .weights;
 }
 

@@ -65,6 +65,7 @@ Deformed deform_points(nn::DeltaNet& delta_net, nn::LbsNet& lbs_net, const torch
   auto skinned = skin_points(d.canonical, d.canonical_normals, w, bones);
   d.points = skinned.points;
   d.normals = skinned.normals;
+  if (o.correctives.offset.defined()) apply_correctives(o.correctives, d.points, d.normals);
   return d;
 }
 
@@ -92,11 +93,18 @@ PosedPoints pose_avatar(const Avatar& avatar, const body::SmplxModel& model, con
   const FixedSkinning fixed =
       avatar.body_hand_skinning() ? hand_skinning_of_points(model, avatar.face_ids, avatar.barycentrics).to(device)
                                   : FixedSkinning{};
+  CorrectiveField field;
+  BodyAnchors anchors;
+  if (uses_body_correctives(avatar)) {
+    field = corrective_field(model, p, avatar.mean_betas, avatar.A_template.to(device));
+    anchors = avatar_body_anchors(avatar, model).to(device);
+  }
   const int64_t chunk = std::max<int64_t>(1, o.chunk);
   for (int64_t s = 0; s < N; s += chunk) {
     const int64_t e = std::min(N, s + chunk);
     DeformOptions dopt;
     dopt.fixed = fixed.slice(s, e);
+    if (!anchors.empty()) dopt.correctives = point_correctives(field, anchors.slice(s, e));
     auto d = deform_points(dn, ln, avatar.points.slice(0, s, e), avatar.normals.slice(0, s, e), cond, bones, dopt);
     out.points.slice(1, s, e).copy_(d.points);
     out.normals.slice(1, s, e).copy_(d.normals);

@@ -20,7 +20,7 @@ namespace spa::train {
   X(appearance_epochs) X(appearance_points) X(knn) X(lr_features) X(w_color) X(checkpoint_every)   \
   X(stop_after) X(max_train_frames) X(mesh_format) X(hand_density) X(hand_lbs_reg) X(hand_offset_reg) X(hand_skinning) X(bare_hand_distance) \
   X(garment_density) X(garment_distance) X(garment_sigma) X(garment_min_area) X(garment_lbs) X(garment_surface) X(garment_hide_distance) X(garment_skinning) \
-  X(scan_holes) X(scan_hole_distance)
+  X(scan_holes) X(scan_hole_distance) X(body_correctives)
 
 #define SPA_LOSS_FIELDS(X)                                                                        \
   X(chamfer) X(emd) X(normal) X(lbs_reg) X(offset_reg) X(mode) X(w_chamfer) X(w_emd) X(w_normal)  \

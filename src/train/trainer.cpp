@@ -66,6 +66,7 @@ struct FrameData {
   MatX3f smplx;          // [V,3] posed body model (transl removed) for region labels
   std::vector<float> face_weights;  // [F] region sampling weights of the scan (empty: by area)
   std::unique_ptr<geometry::OpenBoundaryQuery> holes;  // the scan's open boundary (scan_holes)
+  avatar::CorrectiveField correctives;  // [1,V,3] each: the body's pose correctives (body_correctives)
 };
 
 torch::Tensor to_t(const MatX3f& m) { return to_tensor(m); }
@@ -126,6 +127,8 @@ class Trainer {
   torch::Tensor lbs_reg_loss();
   // [B,N] 0 where a posed point lies beyond its frame's scan holes (scan_holes), else 1.
   torch::Tensor scan_partner_mask(const std::vector<int>& frames, const torch::Tensor& posed);
+  // The frames' corrective fields stacked: [B,V,3] each (body_correctives).
+  avatar::CorrectiveField frame_correctives(const std::vector<int>& frames) const;
   torch::Tensor garment_surface_loss(const geometry::SurfaceSamples& ts, const torch::Tensor& x,
                                      const torch::Tensor& posed);
   CheckpointState snapshot(int stage, int64_t step, torch::optim::Optimizer* opt);
@@ -150,6 +153,7 @@ class Trainer {
   torch::Tensor mean_betas_;    // [nb]
   torch::Tensor template_expr_; // [ne]
   torch::Tensor smplx_template_;  // [V,3] body model in the template pose (template space)
+  avatar::BodyAnchors scan_anchors_;  // body_correctives: the template scan's vertices on the body
   torch::Tensor smplx_weights_;   // [V,J]
   std::vector<int> vertex_regions_;
   std::array<float, 5> region_w_{}, region_n_{};
@@ -278,12 +282,16 @@ void Trainer::prepare() {
     body::SmplxParams p = f.params;
     p.transl = torch::zeros({1, 3});
     d.smplx = to_matx3f(model_.forward(p).vertices[0]);
+    if (o_.body_correctives) d.correctives = avatar::corrective_field(model_, f.params, mean_betas_, A_template_);
     if (o_.hand_density != 1.0)
       d.face_weights = data::region_face_weights(d.scan.faces, data::region_labels(d.scan.vertices, d.smplx, vertex_regions_),
                                                  region_density_);
     frames_.push_back(std::move(d));
   }
   template_scan_ = frames_[o_.template_frame].scan;
+  if (o_.body_correctives)
+    scan_anchors_ = avatar::anchors_by_distance(template_scan_.vertices, to_matx3f(smplx_template_),
+                                                to_matx3i(model_.faces()), avatar::kCorrectiveNear, avatar::kCorrectiveFar);
   if (o_.scan_holes) {
     int64_t open = 0;
     for (auto& f : frames_) {
@@ -488,6 +496,15 @@ LossRow Trainer::step_stage0(torch::optim::Optimizer& opt) {
   return {{"total", loss.item<double>()}, {"lbs_reg", loss.item<double>()}};
 }
 
+avatar::CorrectiveField Trainer::frame_correctives(const std::vector<int>& frames) const {
+  std::vector<torch::Tensor> offset, turn;
+  for (int f : frames) {
+    offset.push_back(frames_[f].correctives.offset);
+    turn.push_back(frames_[f].correctives.turn);
+  }
+  return {torch::cat(offset), torch::cat(turn)};
+}
+
 torch::Tensor Trainer::scan_partner_mask(const std::vector<int>& frames, const torch::Tensor& posed) {
   const auto p = posed.detach().contiguous();
   auto mask = torch::ones({p.size(0), p.size(1)}, torch::kFloat32);
@@ -526,6 +543,9 @@ LossRow Trainer::step_geometry(torch::optim::Optimizer& opt, int64_t step) {
   if (template_vertex_weights_.defined())
     dopt.fixed = avatar::interpolate_skinning(template_vertex_weights_, template_scan_.faces, template_hand_face_,
                                               ts.face_ids, ts.barycentrics);
+  if (!scan_anchors_.empty())
+    dopt.correctives = avatar::point_correctives(
+        frame_correctives(fr), avatar::anchors_of_samples(scan_anchors_, template_scan_.faces, ts.face_ids, ts.barycentrics));
   opt.zero_grad();
   auto d = avatar::deform_points(delta_, lbs_, x, n, cond, bone, dopt);
 
@@ -743,7 +763,12 @@ void Trainer::begin_stage(int stage) {
     std::vector<torch::Tensor> posed;
     avatar::DeformOptions dopt;
     dopt.fixed = semantic_skinning_;
+    avatar::BodyAnchors anchors;
+    if (o_.body_correctives)
+      anchors = avatar::point_body_anchors(sem_points_, semantic_.face_ids, semantic_.barycentrics,
+                                           to_matx3i(model_.faces()), to_matx3f(smplx_template_));
     for (const auto& f : frames_) {
+      if (!anchors.empty()) dopt.correctives = avatar::point_correctives(f.correctives, anchors);
       auto d = avatar::deform_points(delta_, lbs_, sem_points_.detach(), sem_normals_, f.cond.unsqueeze(0),
                                      f.bones.unsqueeze(0), dopt);
       posed.push_back(d.points[0]);

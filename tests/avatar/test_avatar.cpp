@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include "spa/avatar/avatar.h"
+#include "spa/avatar/body_correctives.h"
 #include "spa/avatar/body_skinning.h"
 #include "spa/avatar/pose_avatar.h"
 #include "spa/avatar/semantic_samples.h"
@@ -236,6 +237,57 @@ TEST(PoseAvatar, BodyHandSkinningPutsHandPointsOnThePosedBody) {
   EXPECT_LT(worst_body, 2e-3);
   EXPECT_LT(sum_body / hands, 1e-4);
   EXPECT_GT(mean_lbsnet / hands, 1e-2);
+}
+
+// body_correctives (avatar/body_correctives.h): an avatar trained with them has every body point
+// moved, after skinning, by the body's corrective at its face (forward with them minus without,
+// relative to the rest template here), garment points far from the body not at all; at the
+// template pose nothing moves. Older avatars (no key) pose as before.
+TEST(PoseAvatar, BodyCorrectivesMovePointsByTheBodysCorrectiveAtTheirFace) {
+  auto a = make_avatar(2000, 12);
+  // Two garment points: one 1 cm off the body (full weight), one 10 cm off (none).
+  const int64_t N = a.num_points();
+  a.face_ids[N - 1] = -1;
+  a.face_ids[N - 2] = -1;
+  const auto tv = model().forward(body::SmplxParams::zeros(1, model().num_betas(), model().num_expression())).vertices[0];
+  // The front of the left knee: where the knee's bulge sits (between the thigh's and the shin's
+  // weights), facing forward (+z), away from the other leg.
+  const auto vn = to_tensor(per_vertex_normals(to_matx3f(tv), to_matx3i(model().faces())));
+  const auto W = model().lbs_weights();
+  const int64_t knee_vertex = (W.select(1, 4) * W.select(1, 1) * (vn.select(1, 2) > 0.7)).argmax().item<int64_t>();
+  const auto knee_normal = vn[knee_vertex];
+  a.points[N - 2] = tv[knee_vertex] + 0.01 * knee_normal;
+  a.points[N - 1] = tv[knee_vertex] + 0.10 * knee_normal;
+  auto p = random_pose(1, 13);
+  p.betas.zero_();
+  p.body_pose.select(1, 9).fill_(1.6);  // the left knee bent about 90 degrees
+  const auto plain = pose_avatar(a, model(), p);
+  a.config["body_correctives"] = true;
+  ASSERT_TRUE(uses_body_correctives(a));
+  const auto with = pose_avatar(a, model(), p);
+
+  auto q = p;
+  q.transl.zero_();
+  body::SmplxForwardOptions off;
+  off.pose_correctives = false;
+  const auto field = model().forward(q).vertices[0] - model().forward(q, off).vertices[0];  // [V,3]
+  const auto corners = model().faces().index_select(0, a.face_ids.slice(0, 0, N - 2));
+  const auto expected = (field.index_select(0, corners.reshape({-1})).reshape({-1, 3, 3}) *
+                         a.barycentrics.slice(0, 0, N - 2).unsqueeze(-1)).sum(1);
+  const auto moved = (with.points - plain.points)[0];
+  EXPECT_LT(max_abs(moved.slice(0, 0, N - 2), expected), 1e-5);
+  EXPECT_GT(expected.norm(2, -1).max().item<double>(), 3e-3);  // the bent knee's bulge is in the test
+  EXPECT_LT((moved[N - 2] - field[knee_vertex]).norm().item<double>(), 0.2 * field[knee_vertex].norm().item<double>());
+  EXPECT_GT(field[knee_vertex].norm().item<double>(), 1e-3);
+  EXPECT_EQ(moved[N - 1].abs().max().item<double>(), 0.0);
+  EXPECT_GT((with.normals - plain.normals).abs().max().item<double>(), 1e-3);  // normals turn with the bulge
+
+  auto rest = body::SmplxParams::zeros(1, model().num_betas(), model().num_expression());
+  EXPECT_LT(max_abs(pose_avatar(a, model(), rest).points, [&] {
+              a.config.erase("body_correctives");
+              return pose_avatar(a, model(), rest).points;
+            }()),
+            1e-6);
 }
 
 TEST(BodySkinning, InterpolatesOnlyOnSelectedFacesAndClosestWeightsAreExactAtVertices) {

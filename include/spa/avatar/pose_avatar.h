@@ -6,6 +6,7 @@
 #include <torch/torch.h>
 
 #include "spa/avatar/avatar.h"
+#include "spa/avatar/body_correctives.h"
 #include "spa/avatar/body_skinning.h"
 #include "spa/body/smplx_model.h"
 
@@ -29,6 +30,9 @@ struct DeformOptions {
   // Optional fixed skinning of the N points (body_skinning.h, hand_skinning "body"): where its
   // mask is 1 a point is skinned with its weights instead of LBSNet's. Empty: LBSNet everywhere.
   FixedSkinning fixed;
+  // Optional body pose correctives at the points ([B,N,3] each, body_correctives.h), added after
+  // skinning. Undefined: none (the paper).
+  CorrectiveField correctives;
 };
 
 struct Deformed {

@@ -120,6 +120,9 @@ struct TrainOptions {
   // that step (Chamfer, EMD and normal terms); the scan-to-avatar Chamfer term still applies.
   bool scan_holes = false;
   double scan_hole_distance = 0.002;
+  // The body model's pose correctives (posedirs) added to the points after skinning, relative to
+  // the template pose (avatar/body_correctives.h); DeltaNet learns the rest. false: the paper.
+  bool body_correctives = false;
   // Which scan folder of the subject to train from (data::XHumansOptions): auto | pkl | ply | obj.
   std::string mesh_format = "auto";
 
