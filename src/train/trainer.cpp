@@ -552,6 +552,8 @@ LossRow Trainer::step_geometry(torch::optim::Optimizer& opt, int64_t step) {
   const auto region_w = torch::from_blob(region_w_.data(), {5}, torch::kFloat32).index({scans.regions});  // [B,N]
   const auto region_n = torch::from_blob(region_n_.data(), {5}, torch::kFloat32).index({scans.regions});
   LossRow row;
+  // How far the body's correctives move the points this step (mean, mm): train_log.csv.
+  if (dopt.correctives.offset.defined()) row["correctives_mm"] = dopt.correctives.offset.norm(2, -1).mean().item<double>() * 1e3;
   auto total = torch::zeros({}, torch::kFloat32);
   torch::Tensor partner;  // [B,N] 0 for avatar points beyond their scan's holes (scan_holes), else 1
   if (o_.scan_holes) {

@@ -4,6 +4,7 @@
 // input stops early with a clear message.
 #include <gtest/gtest.h>
 
+#include "spa/avatar/body_correctives.h"
 #include "spa/avatar/body_skinning.h"
 #include "spa/avatar/pose_avatar.h"
 #include "spa/body/parts.h"
@@ -252,6 +253,42 @@ TEST(Train, BodyHandSkinningKeepsBareHandPointsOnTheBody) {
   EXPECT_LT(ours, 0.8 * theirs) << "hand points to the posed body: " << ours * 1e3 << " mm with the body's skinning, "
                                 << theirs * 1e3 << " mm with LBSNet's";
   EXPECT_LT(ours, 3e-3) << ours * 1e3 << " mm";
+}
+
+// body_correctives: the trainer adds the body's pose correctives to the template-scan samples it
+// poses (train_log.csv's correctives_mm: a few tenths of a millimetre on the tiny world's walk,
+// zero would mean they are not applied), the avatar records the option, and posing it applies
+// them (the same avatar without the key poses differently, by at most the body's bulges).
+TEST(Train, BodyCorrectivesAreTrainedWithAndRecorded) {
+  TempDir dir("train_body_correctives");
+  auto o = tiny();
+  o.body_correctives = true;
+  const auto r = train(dir / "avatar", o);
+  ASSERT_TRUE(r.completed);
+  const auto a = avatar::Avatar::load(dir / "avatar");
+  ASSERT_TRUE(avatar::uses_body_correctives(a));
+  const auto log = LossLog::from_csv(read_file_text(dir / "avatar" / "train_log.csv"));
+  double sum = 0;
+  int n = 0;
+  for (const auto& e : log.entries())
+    if (e.stage == "geometry") {
+      EXPECT_TRUE(e.terms.count("correctives_mm")) << "step " << e.step;
+      sum += e.terms.count("correctives_mm") ? e.terms.at("correctives_mm") : 0;
+      ++n;
+    }
+  ASSERT_GT(n, 0);
+  EXPECT_GT(sum / n, 0.02) << sum / n << " mm";
+  EXPECT_LT(sum / n, 5.0) << sum / n << " mm";
+
+  const auto sub = data::open_xhumans(world().subject);
+  const auto f = data::load_frame(sub.train[1], world().model);
+  auto plain = a;
+  plain.config["body_correctives"] = false;
+  const auto moved = (avatar::pose_avatar(a, world().model, f.params).points -
+                      avatar::pose_avatar(plain, world().model, f.params).points)
+                         .norm(2, -1);
+  EXPECT_GT(moved.max().item<double>(), 1e-4);
+  EXPECT_LT(moved.max().item<double>(), 0.02);
 }
 
 // Capture scans (soles cut at the floor, unseen faces cut) have holes; with scan_holes the
