@@ -134,6 +134,11 @@ TrainOptions TrainOptions::preset_options(const std::string& name) {
     o.hand_skinning = "auto";
     o.hand_offset_reg = 100;
     o.loss.ref_offset_reg = 10000;
+    // The body model's pose correctives under DeltaNet (avatar/body_correctives.h, session 17):
+    // on the foreign subject, whose test poses bend the knees to 97 degrees against 32 in training,
+    // CD 2.22-2.26 -> 2.16 mm, hands 0.78-0.80 -> 0.58 (its floor 0.57), face 1.13-1.36 -> 1.03,
+    // NC unchanged (0.9702); alice unchanged (CD 1.01, NC 0.9851). BENCHMARKS "Hands".
+    o.body_correctives = true;
   } else if (name == "demo") {
     o.points = 4096;
     o.batch = 2;

@@ -30,11 +30,13 @@ TEST(TrainOptions, PresetsResolveAndUnknownKeysAreErrors) {
   EXPECT_EQ(cpu.hand_skinning, "auto");
   EXPECT_EQ(cpu.hand_offset_reg, 100.0);
   EXPECT_EQ(cpu.loss.ref_offset_reg, 10000.0);
+  EXPECT_TRUE(cpu.body_correctives);
   const auto paper = TrainOptions::preset_options("paper");
   EXPECT_EQ(paper.hand_density, 1.0);
   EXPECT_EQ(paper.hand_skinning, "lbsnet");
   EXPECT_EQ(paper.hand_offset_reg, 1.0);
   EXPECT_EQ(paper.loss.ref_offset_reg, 10.0);
+  EXPECT_FALSE(paper.body_correctives);  // the authors leave the correctives to DeltaNet
   EXPECT_THROW(TrainOptions::resolve("tiny", Json{{"hand_density", "dense"}}, "test"), Error);
   EXPECT_THROW(TrainOptions::resolve("tiny", Json{{"garment_density", -1}}, "test"), Error);
   EXPECT_THROW(TrainOptions::resolve("tiny", Json{{"garment_skinning", "geodesic"}}, "test"), Error);
