@@ -53,6 +53,21 @@ SplitMetrics train_metrics(const avatar::Avatar& a) {
   return evaluate_split(a, world().model, sub.train, {a.num_points(), 0, 0});
 }
 
+// The mean of a term over the geometry steps of a run's train_log.csv; every step must log it.
+double mean_geometry_term(const fs::path& avatar_dir, const std::string& term) {
+  const auto log = LossLog::from_csv(read_file_text(avatar_dir / "train_log.csv"));
+  double sum = 0;
+  int n = 0;
+  for (const auto& e : log.entries())
+    if (e.stage == "geometry") {
+      EXPECT_TRUE(e.terms.count(term)) << term << " at step " << e.step;
+      sum += e.terms.count(term) ? e.terms.at(term) : 0;
+      ++n;
+    }
+  EXPECT_GT(n, 0) << "no geometry steps in " << avatar_dir.string();
+  return sum / std::max(n, 1);
+}
+
 // The shared trained avatar (trained once for the tests that only read it).
 const TrainResult& trained() {
   static TempDir dir("train_tiny");
@@ -267,18 +282,9 @@ TEST(Train, BodyCorrectivesAreTrainedWithAndRecorded) {
   ASSERT_TRUE(r.completed);
   const auto a = avatar::Avatar::load(dir / "avatar");
   ASSERT_TRUE(avatar::uses_body_correctives(a));
-  const auto log = LossLog::from_csv(read_file_text(dir / "avatar" / "train_log.csv"));
-  double sum = 0;
-  int n = 0;
-  for (const auto& e : log.entries())
-    if (e.stage == "geometry") {
-      EXPECT_TRUE(e.terms.count("correctives_mm")) << "step " << e.step;
-      sum += e.terms.count("correctives_mm") ? e.terms.at("correctives_mm") : 0;
-      ++n;
-    }
-  ASSERT_GT(n, 0);
-  EXPECT_GT(sum / n, 0.02) << sum / n << " mm";
-  EXPECT_LT(sum / n, 5.0) << sum / n << " mm";
+  const double mm = mean_geometry_term(dir / "avatar", "correctives_mm");
+  EXPECT_GT(mm, 0.02) << mm << " mm";
+  EXPECT_LT(mm, 5.0) << mm << " mm";
 
   const auto sub = data::open_xhumans(world().subject);
   const auto f = data::load_frame(sub.train[1], world().model);
@@ -304,17 +310,7 @@ TEST(Train, ScanHolesFindAvatarPointsOverCaptureHolesOnly) {
     r.model_path = world().model_path;
     const auto result = train_avatar(world().model, r, o);
     EXPECT_TRUE(result.completed);
-    const auto log = LossLog::from_csv(read_file_text(out / "train_log.csv"));
-    double sum = 0;
-    int n = 0;
-    for (const auto& e : log.entries())
-      if (e.stage == "geometry") {
-        EXPECT_TRUE(e.terms.count("beyond_holes")) << "step " << e.step;
-        sum += e.terms.count("beyond_holes") ? e.terms.at("beyond_holes") : 0;
-        ++n;
-      }
-    EXPECT_GT(n, 0);
-    return std::make_pair(sum / std::max(n, 1), result.avatar);
+    return std::make_pair(mean_geometry_term(out, "beyond_holes"), result.avatar);
   };
   TempDir dir("train_scan_holes");
   const auto [closed_fraction, closed_avatar] = run(world().subject, dir / "closed");
