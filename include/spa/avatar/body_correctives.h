@@ -1,9 +1,10 @@
 // The body model's pose correctives carried to an avatar's points (TrainOptions::body_correctives,
 // beyond the paper): SMPL-X's posedirs, learned from thousands of scans, bulge the knees, hips and
 // elbows as they bend. The paper's avatar leaves them to DeltaNet (METHOD.md: "SMPL-X pose
-// correctives are not applied to the points"), which learns them only for the training poses, so
-// in a pose beyond them (a crouch after walking) the avatar came out flatter than the posed body
-// itself. With the option each point gets the body's corrective for the target pose minus the
+// correctives are not applied to the points"), which learns them only for the training poses:
+// in poses beyond them (bob's crouches, knees at 97 degrees after 32 in training) CD fell 2.47 ->
+// 2.24 mm when they were added (docs/BENCHMARKS.md "Body pose correctives"). With the option
+// each point gets the body's corrective for the target pose minus the
 // template pose's (the template frame's scan has that one already) in pose space, after
 // skinning, and its normal turns as the body's surface does; DeltaNet learns what is left.
 // Shapes: B poses, V body vertices, N points, J joints.
