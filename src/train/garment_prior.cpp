@@ -185,6 +185,7 @@ GarmentPrior garment_prior(const Mesh& scan, const MatX3f& body_vertices, const 
     const auto reach = static_cast<float>(o.distance + o.anchor_band);
     std::vector<uint8_t> anchor(static_cast<size_t>(n));
     for (int64_t i = 0; i < n; ++i) anchor[i] = dist[i] <= reach;
+    g.diffused = torch::from_blob(w.data(), {w.rows(), w.cols()}, torch::kFloat32).clone();
     w = harmonic_skinning(s.points, w, anchor, 8, &g.interpolated);
   }
   const std::vector<int> parts = body::vertex_parts_from_weights(w);
@@ -192,7 +193,18 @@ GarmentPrior garment_prior(const Mesh& scan, const MatX3f& body_vertices, const 
   g.normals = to_tensor(s.normals);
   g.weights = torch::from_blob(const_cast<float*>(w.data()), {w.rows(), w.cols()}, torch::kFloat32).clone();
   g.labels = torch::tensor(std::vector<int64_t>(parts.begin(), parts.end()), torch::kInt64);
+  if (g.diffused.defined()) g.harmonic = g.weights;
   return g;
+}
+
+void couple_garment(GarmentPrior& g, double beta) {
+  SPA_CHECK(beta >= 0 && beta <= 1, "garment coupling: beta {} must be in [0, 1]", beta);
+  SPA_CHECK(g.harmonic.defined() && g.diffused.defined(),
+            "garment coupling: needs harmonic garment skinning (garment_skinning 'harmonic')");
+  g.weights = ((1 - beta) * g.harmonic + beta * g.diffused).contiguous();
+  const MatXf w = Eigen::Map<const MatXf>(g.weights.data_ptr<float>(), g.weights.size(0), g.weights.size(1));
+  const std::vector<int> parts = body::vertex_parts_from_weights(w);
+  g.labels = torch::tensor(std::vector<int64_t>(parts.begin(), parts.end()), torch::kInt64);
 }
 
 std::vector<uint8_t> hidden_body_faces(const Mesh& scan, const MatX3f& body_vertices, const MatX3i& body_faces,

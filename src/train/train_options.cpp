@@ -19,7 +19,7 @@ namespace spa::train {
   X(color_autoencoder) X(ae_steps) X(ae_batch) X(ae_lr) X(ae_latent_l2) X(appearance_steps)        \
   X(appearance_epochs) X(appearance_points) X(knn) X(lr_features) X(w_color) X(checkpoint_every)   \
   X(stop_after) X(max_train_frames) X(mesh_format) X(hand_density) X(hand_lbs_reg) X(hand_offset_reg) X(hand_skinning) X(bare_hand_distance) \
-  X(garment_density) X(garment_distance) X(garment_sigma) X(garment_min_area) X(garment_lbs) X(garment_surface) X(garment_hide_distance) X(garment_skinning) \
+  X(garment_density) X(garment_distance) X(garment_sigma) X(garment_min_area) X(garment_lbs) X(garment_surface) X(garment_hide_distance) X(garment_skinning) X(garment_coupling) \
   X(scan_holes) X(scan_hole_distance) X(body_correctives)
 
 #define SPA_LOSS_FIELDS(X)                                                                        \
@@ -66,6 +66,9 @@ void TrainOptions::apply_json(const Json& j, const std::string& what) {
             garment_surface, garment_distance, garment_sigma);
   SPA_CHECK(garment_skinning == "diffused" || garment_skinning == "harmonic",
             "{}: garment_skinning = '{}': valid values are 'diffused' and 'harmonic'", what, garment_skinning);
+  SPA_CHECK(garment_coupling == -1 || (garment_coupling >= 0 && garment_coupling <= 1),
+            "{}: garment_coupling is {}, expected -1 (fitted to the training scans) or a blend in [0, 1]", what,
+            garment_coupling);
   SPA_CHECK(garment_hide_distance >= 0 && std::isfinite(garment_hide_distance),
             "{}: garment_hide_distance is {}, expected a distance >= 0 (m; 0 keeps body points under garments)", what,
             garment_hide_distance);

@@ -30,6 +30,7 @@
 #include "spa/io/npz.h"
 #include "spa/losses/chamfer.h"
 #include "spa/train/checkpoint.h"
+#include "spa/train/garment_coupling.h"
 #include "spa/train/garment_prior.h"
 #include "spa/train/loss_log.h"
 
@@ -123,6 +124,7 @@ class Trainer {
   void broadcast_state(const std::string& what);
   bool lead() const { return group_->lead(); }
   void prepare_hand_priors();
+  void couple_garment_to_limbs();
   void resolve_auto_hand_skinning(const VecXi& scan_regions, const MatX3f& body_vertices);
   torch::Tensor lbs_reg_loss();
   // [B,N] 0 where a posed point lies beyond its frame's scan holes (scan_holes), else 1.
@@ -316,9 +318,11 @@ void Trainer::prepare() {
                              o_.semantic_points, go, seed_of(o_.seed, kSemantic, -2));
     log::info("garment points: {} on {:.4f} m^2 of the template scan farther than {} m from the body ({:.4f} m^2)",
               garment_.size(), garment_.far_area, go.distance, garment_.body_area);
-    if (go.skinning == "harmonic")
+    if (go.skinning == "harmonic") {
       log::info("garment points: {} of {} take skinning weights interpolated along the garment from those within "
                 "{} m of the body", garment_.interpolated, garment_.size(), go.distance + go.anchor_band);
+      if (garment_.size() > 0) couple_garment_to_limbs();
+    }
   }
 
   const auto& L = o_.loss;
@@ -403,6 +407,24 @@ void Trainer::prepare_hand_priors() {
     for (size_t f = 0; f < template_hand_face_.size(); ++f)
       template_offset_w_[f] = template_hand_face_[f] ? static_cast<float>(o_.hand_offset_reg) : 1.0f;
   }
+}
+
+// garment_coupling: the blend of the garment's harmonic and diffused weights, fitted to the
+// training scans (-1) or fixed; the avatar's config records the value used.
+void Trainer::couple_garment_to_limbs() {
+  if (o_.garment_coupling < 0) {
+    std::vector<torch::Tensor> bones;
+    std::vector<const Mesh*> scans;
+    for (const auto& f : frames_) bones.push_back(f.bones), scans.push_back(&f.scan);
+    const GarmentCoupling fit = fit_garment_coupling(garment_.positions, garment_.harmonic, garment_.diffused, bones, scans);
+    std::string curve;
+    for (size_t i = 0; i < fit.betas.size(); i += 4) curve += fmt::format(" {:.2f}: {:.2f}", fit.betas[i], fit.distance_mm[i]);
+    const auto best = static_cast<size_t>(std::llround(fit.beta * static_cast<double>(fit.betas.size() - 1)));
+    log::info("garment coupling: {:.2f} fitted on {} training scans (garment points posed by LBS alone, mean distance "
+              "to the scan {:.2f} mm; by coupling{} mm)", fit.beta, scans.size(), fit.distance_mm[best], curve);
+    o_.garment_coupling = fit.beta;
+  }
+  couple_garment(garment_, o_.garment_coupling);
 }
 
 // hand_skinning "auto": bare hands (the template scan's hand vertices, median, within

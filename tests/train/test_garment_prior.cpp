@@ -214,6 +214,10 @@ TEST(GarmentPoints, TinyRunOnASkirtKeepsTheSkirtCovered) {
   EXPECT_EQ((without.avatar.face_ids < 0).sum().item<int64_t>(), 0);
   // The reloaded avatar keeps them.
   EXPECT_EQ(avatar::Avatar::load(w.dir / "with").num_points(), with.avatar.num_points());
+  // The coupling was fitted to the scans (default -1) and the config records the value used.
+  const double coupling = with.avatar.config.value("garment_coupling", -2.0);
+  EXPECT_GE(coupling, 0.0);
+  EXPECT_LE(coupling, 1.0);
   // Garment points stay on their seeds, on the template scan (the first training frame, translation
   // removed), with the normal of the face they lie on: fitted like the body's they settled midway
   // between a thin garment's two walls, and the mesher cancelled the walls there.

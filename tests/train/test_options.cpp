@@ -41,6 +41,10 @@ TEST(TrainOptions, PresetsResolveAndUnknownKeysAreErrors) {
   EXPECT_THROW(TrainOptions::resolve("tiny", Json{{"garment_density", -1}}, "test"), Error);
   EXPECT_THROW(TrainOptions::resolve("tiny", Json{{"garment_skinning", "geodesic"}}, "test"), Error);
   EXPECT_EQ(TrainOptions::preset_options("tiny").garment_skinning, "harmonic");
+  EXPECT_EQ(TrainOptions::preset_options("cpu").garment_coupling, -1.0);  // fitted to the scans
+  EXPECT_EQ(TrainOptions::resolve("tiny", Json{{"garment_coupling", 0.5}}, "test").garment_coupling, 0.5);
+  EXPECT_THROW(TrainOptions::resolve("tiny", Json{{"garment_coupling", 1.5}}, "test"), Error);
+  EXPECT_THROW(TrainOptions::resolve("tiny", Json{{"garment_coupling", -0.5}}, "test"), Error);
   EXPECT_EQ(TrainOptions::resolve("tiny", Json{{"garment_skinning", "diffused"}}, "test").garment_skinning, "diffused");
   EXPECT_EQ(TrainOptions::preset_options("cpu").garment_density, 0.0);  // off: the paper's avatar
   // A config patches the preset's solver settings rather than replacing them.

@@ -41,6 +41,8 @@ struct GarmentPrior {
   torch::Tensor positions;        // [G,3] points on the garment (template space)
   torch::Tensor normals;          // [G,3] unit normal of the scan face each point lies on
   torch::Tensor weights;          // [G,J] skinning weights, diffused or harmonic (rows sum to 1)
+  // harmonic only: the two skinnings couple_garment blends (weights is harmonic until then)
+  torch::Tensor harmonic, diffused;  // [G,J]
   torch::Tensor labels;           // [G] int64 part ids
   double far_area = 0, body_area = 0;  // m^2
   int64_t interpolated = 0;            // points whose weights harmonic skinning interpolated
@@ -68,6 +70,10 @@ MatXf harmonic_skinning(const MatX3f& points, const MatXf& weights, const std::v
 GarmentPrior garment_prior(const Mesh& scan, const MatX3f& body_vertices, const MatX3i& body_faces,
                            const MatXf& body_weights, int64_t body_points, const GarmentOptions& options,
                            uint64_t seed);
+
+// Harmonic priors: weights = (1 - beta) harmonic + beta diffused (garment_coupling.h fits beta),
+// labels recomputed from them. beta in [0, 1].
+void couple_garment(GarmentPrior& garment, double beta);
 
 // Body faces [F_body] hidden under a loose garment: their centroid (template space) is farther than
 // `distance` from the template scan, so the scan shows the garment, not them (thighs under a

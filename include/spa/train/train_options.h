@@ -110,6 +110,10 @@ struct TrainOptions {
   // point the diffused weights; sessions 9-15): GarmentOptions::skinning. Harmonic measured
   // better on two skirt subjects (docs/BENCHMARKS.md "Garment points").
   std::string garment_skinning = "harmonic";
+  // harmonic only: how far the garment follows the limbs beneath it, the blend (1 - c) harmonic +
+  // c diffused (train/garment_coupling.h). -1 fits c to the training scans before training; a value
+  // in [0, 1] fixes it (0: the harmonic weights alone, sessions 16-17).
+  double garment_coupling = -1;
   // With garment points, body faces farther than garment_hide_distance (m) from the template scan
   // are hidden under the garment (hidden_body_faces) and get no body points: the budget goes to
   // the visible body. 0 keeps them.
