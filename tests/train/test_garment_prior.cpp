@@ -204,6 +204,7 @@ TEST(GarmentPoints, TinyRunOnASkirtKeepsTheSkirtCovered) {
     r.model_path = w.model_path;
     TrainOptions o = TrainOptions::preset_options("tiny");
     o.garment_density = density;
+    o.garment_coupling = -1;  // fitted to the scans
     return train_avatar(w.model, r, o);
   };
   const TrainResult with = run(1.0, "with"), without = run(0.0, "without");
@@ -214,7 +215,7 @@ TEST(GarmentPoints, TinyRunOnASkirtKeepsTheSkirtCovered) {
   EXPECT_EQ((without.avatar.face_ids < 0).sum().item<int64_t>(), 0);
   // The reloaded avatar keeps them.
   EXPECT_EQ(avatar::Avatar::load(w.dir / "with").num_points(), with.avatar.num_points());
-  // The coupling was fitted to the scans (default -1) and the config records the value used.
+  // The coupling was fitted to the scans and the config records the value used.
   const double coupling = with.avatar.config.value("garment_coupling", -2.0);
   EXPECT_GE(coupling, 0.0);
   EXPECT_LE(coupling, 1.0);

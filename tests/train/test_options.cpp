@@ -41,8 +41,9 @@ TEST(TrainOptions, PresetsResolveAndUnknownKeysAreErrors) {
   EXPECT_THROW(TrainOptions::resolve("tiny", Json{{"garment_density", -1}}, "test"), Error);
   EXPECT_THROW(TrainOptions::resolve("tiny", Json{{"garment_skinning", "geodesic"}}, "test"), Error);
   EXPECT_EQ(TrainOptions::preset_options("tiny").garment_skinning, "harmonic");
-  EXPECT_EQ(TrainOptions::preset_options("cpu").garment_coupling, -1.0);  // fitted to the scans
+  EXPECT_EQ(TrainOptions::preset_options("cpu").garment_coupling, 0.0);  // the harmonic weights alone
   EXPECT_EQ(TrainOptions::resolve("tiny", Json{{"garment_coupling", 0.5}}, "test").garment_coupling, 0.5);
+  EXPECT_EQ(TrainOptions::resolve("tiny", Json{{"garment_coupling", -1}}, "test").garment_coupling, -1.0);  // fit
   EXPECT_THROW(TrainOptions::resolve("tiny", Json{{"garment_coupling", 1.5}}, "test"), Error);
   EXPECT_THROW(TrainOptions::resolve("tiny", Json{{"garment_coupling", -0.5}}, "test"), Error);
   EXPECT_EQ(TrainOptions::resolve("tiny", Json{{"garment_skinning", "diffused"}}, "test").garment_skinning, "diffused");

@@ -112,8 +112,9 @@ struct TrainOptions {
   std::string garment_skinning = "harmonic";
   // harmonic only: how far the garment follows the limbs beneath it, the blend (1 - c) harmonic +
   // c diffused (train/garment_coupling.h). -1 fits c to the training scans before training; a value
-  // in [0, 1] fixes it (0: the harmonic weights alone, sessions 16-17).
-  double garment_coupling = -1;
+  // in [0, 1] fixes it. 0 (the harmonic weights alone): fitting helped the demo preset on one skirt
+  // subject and did not at the cpu preset (docs/BENCHMARKS.md "Garment points", session 18).
+  double garment_coupling = 0;
   // With garment points, body faces farther than garment_hide_distance (m) from the template scan
   // are hidden under the garment (hidden_body_faces) and get no body points: the budget goes to
   // the visible body. 0 keeps them.
