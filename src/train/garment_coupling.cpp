@@ -3,18 +3,12 @@
 #include <algorithm>
 
 #include "spa/avatar/shape_str.h"
+#include "spa/avatar/skinning.h"
 #include "spa/core/error.h"
 #include "spa/core/torch_eigen.h"
 #include "spa/geometry/closest_point.h"
 
 namespace spa::train {
-
-torch::Tensor skin_points(const torch::Tensor& positions, const torch::Tensor& weights, const torch::Tensor& bones) {
-  const int64_t G = positions.size(0), J = bones.size(0);
-  const auto T = torch::matmul(weights, bones.reshape({J, 16})).view({G, 4, 4});
-  return torch::matmul(T.narrow(1, 0, 3).narrow(2, 0, 3), positions.unsqueeze(-1)).squeeze(-1) +
-         T.narrow(1, 0, 3).select(2, 3);
-}
 
 GarmentCoupling fit_garment_coupling(const torch::Tensor& positions, const torch::Tensor& harmonic,
                                      const torch::Tensor& diffused, const std::vector<torch::Tensor>& bones,
@@ -39,7 +33,10 @@ GarmentCoupling fit_garment_coupling(const torch::Tensor& positions, const torch
     const auto b = bones[f].to(torch::kCPU, torch::kFloat32);
     SPA_CHECK(b.dim() == 3 && b.size(0) == wh.size(1) && b.size(1) == 4 && b.size(2) == 4,
               "garment coupling: frame {}'s bones must be [{},4,4], got {}", f, wh.size(1), avatar::shape_str(b.sizes()));
-    const MatX3f ph = to_matx3f(skin_points(x, wh, b)), pd = to_matx3f(skin_points(x, wd, b));
+    auto posed = [&](const torch::Tensor& w) {
+      return to_matx3f(avatar::skin_points(x, torch::Tensor(), w, b.unsqueeze(0)).points[0]);
+    };
+    const MatX3f ph = posed(wh), pd = posed(wd);
     const geometry::ClosestPointQuery scan(scans[f]->vertices, scans[f]->faces);
     for (int i = 0; i < grid; ++i) {
       const auto beta = static_cast<float>(out.betas[static_cast<size_t>(i)]);

@@ -54,6 +54,12 @@ MatX3f face_centroids(const MatX3f& vertices, const MatX3i& faces) {
   return c;
 }
 
+// Each garment point's part label, by the parts' own rule on its skinning weights [G,J].
+torch::Tensor labels_of(const MatXf& weights) {
+  const std::vector<int> parts = body::vertex_parts_from_weights(weights);
+  return torch::tensor(std::vector<int64_t>(parts.begin(), parts.end()), torch::kInt64);
+}
+
 }  // namespace
 
 MatXf diffuse_skinning(const MatX3f& points, const VecXf& distance, const MatX3f& body_vertices,
@@ -188,11 +194,10 @@ GarmentPrior garment_prior(const Mesh& scan, const MatX3f& body_vertices, const 
     g.diffused = torch::from_blob(w.data(), {w.rows(), w.cols()}, torch::kFloat32).clone();
     w = harmonic_skinning(s.points, w, anchor, 8, &g.interpolated);
   }
-  const std::vector<int> parts = body::vertex_parts_from_weights(w);
   g.positions = to_tensor(s.points);
   g.normals = to_tensor(s.normals);
   g.weights = torch::from_blob(const_cast<float*>(w.data()), {w.rows(), w.cols()}, torch::kFloat32).clone();
-  g.labels = torch::tensor(std::vector<int64_t>(parts.begin(), parts.end()), torch::kInt64);
+  g.labels = labels_of(w);
   if (g.diffused.defined()) g.harmonic = g.weights;
   return g;
 }
@@ -202,9 +207,7 @@ void couple_garment(GarmentPrior& g, double beta) {
   SPA_CHECK(g.harmonic.defined() && g.diffused.defined(),
             "garment coupling: needs harmonic garment skinning (garment_skinning 'harmonic')");
   g.weights = ((1 - beta) * g.harmonic + beta * g.diffused).contiguous();
-  const MatXf w = Eigen::Map<const MatXf>(g.weights.data_ptr<float>(), g.weights.size(0), g.weights.size(1));
-  const std::vector<int> parts = body::vertex_parts_from_weights(w);
-  g.labels = torch::tensor(std::vector<int64_t>(parts.begin(), parts.end()), torch::kInt64);
+  g.labels = labels_of(Eigen::Map<const MatXf>(g.weights.data_ptr<float>(), g.weights.size(0), g.weights.size(1)));
 }
 
 std::vector<uint8_t> hidden_body_faces(const Mesh& scan, const MatX3f& body_vertices, const MatX3i& body_faces,

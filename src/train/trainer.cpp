@@ -419,12 +419,12 @@ void Trainer::couple_garment_to_limbs() {
     const GarmentCoupling fit = fit_garment_coupling(garment_.positions, garment_.harmonic, garment_.diffused, bones, scans);
     std::string curve;
     for (size_t i = 0; i < fit.betas.size(); i += 4) curve += fmt::format(" {:.2f}: {:.2f}", fit.betas[i], fit.distance_mm[i]);
-    const auto best = static_cast<size_t>(std::llround(fit.beta * static_cast<double>(fit.betas.size() - 1)));
     log::info("garment coupling: {:.2f} fitted on {} training scans (garment points posed by LBS alone, mean distance "
-              "to the scan {:.2f} mm; by coupling{} mm)", fit.beta, scans.size(), fit.distance_mm[best], curve);
+              "to the scan {:.2f} mm; by coupling{} mm)", fit.beta, scans.size(),
+              *std::min_element(fit.distance_mm.begin(), fit.distance_mm.end()), curve);
     o_.garment_coupling = fit.beta;
   }
-  couple_garment(garment_, o_.garment_coupling);
+  if (o_.garment_coupling > 0) couple_garment(garment_, o_.garment_coupling);  // 0: the harmonic weights as they are
 }
 
 // hand_skinning "auto": bare hands (the template scan's hand vertices, median, within

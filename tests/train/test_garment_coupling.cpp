@@ -5,6 +5,7 @@
 
 #include <cmath>
 
+#include "spa/avatar/skinning.h"
 #include "spa/core/error.h"
 #include "spa/train/garment_coupling.h"
 #include "spa/train/garment_prior.h"
@@ -20,6 +21,8 @@ torch::Tensor flex(double angle) {
   return b;
 }
 
+// The fit poses the garment with avatar::skin_points (tests/avatar/test_skinning.cpp); its blend of
+// two bones, checked here by hand for the [N,J] weights and one frame's bones the fit passes it.
 TEST(GarmentCoupling, SkinPointsIsLinearBlendSkinning) {
   // Bone 1 turns 90 degrees about z; half on it, (1, 0, 0) goes half-way to (0, 1, 0).
   auto bones = torch::eye(4).repeat({2, 1, 1});
@@ -27,7 +30,7 @@ TEST(GarmentCoupling, SkinPointsIsLinearBlendSkinning) {
   bones[1][2][3] = 0.2;  // and lifts by 20 cm
   const auto x = torch::tensor({{1.0f, 0.0f, 0.0f}});
   const auto w = torch::tensor({{0.5f, 0.5f}});
-  const auto p = skin_points(x, w, bones);
+  const auto p = avatar::skin_points(x, torch::Tensor(), w, bones.unsqueeze(0)).points[0];
   EXPECT_NEAR(p[0][0].item<float>(), 0.5f, 1e-6);
   EXPECT_NEAR(p[0][1].item<float>(), 0.5f, 1e-6);
   EXPECT_NEAR(p[0][2].item<float>(), 0.1f, 1e-6);

@@ -29,7 +29,4 @@ GarmentCoupling fit_garment_coupling(const torch::Tensor& positions, const torch
                                      const torch::Tensor& diffused, const std::vector<torch::Tensor>& bones,
                                      const std::vector<const Mesh*>& scans, int grid = 21, double cap = 0.05);
 
-// Each point posed by linear blend skinning: positions [G,3], weights [G,J], bones [J,4,4] -> [G,3].
-torch::Tensor skin_points(const torch::Tensor& positions, const torch::Tensor& weights, const torch::Tensor& bones);
-
 }  // namespace spa::train
