@@ -21,11 +21,13 @@ void write_loss_plot(const LossLog& log, const fs::path& path) {
     series[it->second].x.push_back(x);
     series[it->second].y.push_back(y);
   };
+  // Shares and diagnostics that train_log.csv also carries.
+  static const std::set<std::string> kNotLosses{"beyond_holes", "emd_far", "emd_p99_mm", "correctives_mm"};
   int64_t global = 0;
   for (const auto& e : log.entries()) {
     for (const auto& [k, v] : e.terms) {
       if (k == "total") add(e.stage + " total", static_cast<double>(global), v);
-      else if (e.stage == "geometry" && k != "beyond_holes") add(k, static_cast<double>(global), v);  // a share, not a loss
+      else if (e.stage == "geometry" && !kNotLosses.count(k)) add(k, static_cast<double>(global), v);
     }
     ++global;
   }

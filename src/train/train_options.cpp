@@ -24,7 +24,7 @@ namespace spa::train {
 
 #define SPA_LOSS_FIELDS(X)                                                                        \
   X(chamfer) X(emd) X(normal) X(lbs_reg) X(offset_reg) X(mode) X(w_chamfer) X(w_emd) X(w_normal)  \
-  X(w_reg) X(region_chamfer) X(region_normal) X(ref_lbs_reg) X(ref_offset_reg) X(emd_squared)
+  X(w_reg) X(region_chamfer) X(region_normal) X(ref_lbs_reg) X(ref_offset_reg) X(emd_squared) X(emd_max_distance)
 
 Json TrainOptions::to_json() const {
   Json j = Json::object(), l = Json::object();
@@ -74,6 +74,9 @@ void TrainOptions::apply_json(const Json& j, const std::string& what) {
             garment_hide_distance);
   SPA_CHECK(scan_hole_distance >= 0 && std::isfinite(scan_hole_distance),
             "{}: scan_hole_distance is {}, expected a distance >= 0 (m)", what, scan_hole_distance);
+  SPA_CHECK(loss.emd_max_distance >= 0 && std::isfinite(loss.emd_max_distance),
+            "{}: loss.emd_max_distance is {}, expected a distance >= 0 (m; 0 keeps every EMD pair)", what,
+            loss.emd_max_distance);
 }
 
 TrainOptions TrainOptions::resolve(const std::string& preset_flag, const Json& config, const std::string& what) {
@@ -142,6 +145,12 @@ TrainOptions TrainOptions::preset_options(const std::string& name) {
     // CD 2.22-2.26 -> 2.16 mm, hands 0.78-0.80 -> 0.58 (its floor 0.57), face 1.13-1.36 -> 1.03,
     // NC unchanged (0.9702); alice unchanged (CD 1.01, NC 0.9851). BENCHMARKS "Hands".
     o.body_correctives = true;
+    // EMD pairs longer than 5 cm (6 % of them at 9,258 points, where the median pair is 12 mm) out
+    // of the EMD and normal terms (session 19): a capture's holes and debris made the bijection
+    // carry mass across the body and DeltaNet followed. On the two subjects, 12 test frames: CD
+    // 2.16 -> 1.70 and 1.01 -> 0.85 mm, NC 0.9702 -> 0.9737 and 0.9851 -> 0.9860 (BENCHMARKS
+    // "EMD pairs across the body").
+    o.loss.emd_max_distance = 0.05;
   } else if (name == "demo") {
     o.points = 4096;
     o.batch = 2;

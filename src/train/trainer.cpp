@@ -596,12 +596,25 @@ LossRow Trainer::step_geometry(torch::optim::Optimizer& opt, int64_t step) {
       torch::NoGradGuard ng;
       phi = geometry::emd_assignment(d.points.detach(), scans.points, emd_opts_);
     }
+    // How far the bijection stretches its pairs (train_log.csv: emd_p99_mm, the 99th percentile),
+    // and the pairs beyond emd_max_distance, left out of both terms (emd_far: their fraction).
+    torch::Tensor near;  // [B,N] 1 for the pairs kept
+    {
+      torch::NoGradGuard ng;
+      const auto gap2 = (d.points - geometry::gather_points(scans.points, phi)).pow(2).sum(-1);
+      row["emd_p99_mm"] = 1e3 * std::sqrt(torch::quantile(gap2.flatten(), 0.99).item<double>());
+      if (L.emd_max_distance > 0) {
+        near = (gap2 <= L.emd_max_distance * L.emd_max_distance).to(torch::kFloat32);
+        row["emd_far"] = 1.0 - near.mean().item<double>();
+      }
+    }
     if (L.emd) {
       const auto y = geometry::gather_points(scans.points, phi);
       auto d2 = (d.points - y).pow(2).sum(-1);
       if (!L.emd_squared) d2 = (d2 + 1e-12).sqrt();
       auto w = ref ? region_w.gather(1, phi) : torch::full_like(d2, L.w_emd);
       if (partner.defined()) w = w * partner;
+      if (near.defined()) w = w * near;
       auto e = (w * d2).mean();
       row["emd"] = (d2.mean()).item<double>();
       total = total + e;
@@ -612,6 +625,7 @@ LossRow Trainer::step_geometry(torch::optim::Optimizer& opt, int64_t step) {
           d.normals, np, torch::nn::functional::CosineSimilarityFuncOptions().dim(-1).eps(1e-8));
       auto w = region_n.gather(1, phi);
       if (partner.defined()) w = w * partner;
+      if (near.defined()) w = w * near;
       auto nl = (w * (1 - cosv)).mean();
       row["normal"] = (1 - cosv).mean().item<double>();
       total = total + nl;

@@ -31,6 +31,8 @@ TEST(TrainOptions, PresetsResolveAndUnknownKeysAreErrors) {
   EXPECT_EQ(cpu.hand_offset_reg, 100.0);
   EXPECT_EQ(cpu.loss.ref_offset_reg, 10000.0);
   EXPECT_TRUE(cpu.body_correctives);
+  EXPECT_EQ(cpu.loss.emd_max_distance, 0.05);
+  EXPECT_EQ(TrainOptions::preset_options("demo").loss.emd_max_distance, 0.0);
   const auto paper = TrainOptions::preset_options("paper");
   EXPECT_EQ(paper.hand_density, 1.0);
   EXPECT_EQ(paper.hand_skinning, "lbsnet");
@@ -47,6 +49,14 @@ TEST(TrainOptions, PresetsResolveAndUnknownKeysAreErrors) {
   EXPECT_THROW(TrainOptions::resolve("tiny", Json{{"garment_coupling", 1.5}}, "test"), Error);
   EXPECT_THROW(TrainOptions::resolve("tiny", Json{{"garment_coupling", -0.5}}, "test"), Error);
   EXPECT_EQ(TrainOptions::resolve("tiny", Json{{"garment_skinning", "diffused"}}, "test").garment_skinning, "diffused");
+  EXPECT_EQ(TrainOptions::preset_options("paper").loss.emd_max_distance, 0.0);  // every EMD pair, as the authors
+  EXPECT_EQ(TrainOptions::resolve("tiny", Json{{"loss", {{"emd_max_distance", 0.05}}}}, "test").loss.emd_max_distance, 0.05);
+  try {
+    TrainOptions::resolve("tiny", Json{{"loss", {{"emd_max_distance", -0.05}}}}, "test");
+    ADD_FAILURE() << "a negative emd_max_distance was accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("loss.emd_max_distance is -0.05"), std::string::npos) << e.what();
+  }
   EXPECT_EQ(TrainOptions::preset_options("cpu").garment_density, 0.0);  // off: the paper's avatar
   // A config patches the preset's solver settings rather than replacing them.
   const auto msn = TrainOptions::resolve("cpu", Json{{"emd", {{"method", "msn"}}}}, "test");

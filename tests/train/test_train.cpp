@@ -333,5 +333,35 @@ TEST(Train, ScanHolesFindAvatarPointsOverCaptureHolesOnly) {
   EXPECT_LT(f, 0.2);
 }
 
+// emd_max_distance leaves the EMD pairs stretched farther than it out of the EMD and normal terms.
+// At a distance no pair reaches, the run is the default one bit for bit and logs no pair left
+// out; at a couple of the tiny preset's point spacings some pairs are left out and the networks
+// learn something else.
+TEST(Train, EmdMaxDistanceLeavesOnlyTheLongPairsOut) {
+  TempDir dir("train_emd_max");
+  const auto sub = data::open_xhumans(world().subject);
+  const auto f = data::load_frame(sub.train[1], world().model);
+  const auto reference = avatar::pose_avatar(trained().avatar, world().model, f.params).points;
+  auto o = tiny();
+  o.loss.emd_max_distance = 10;  // metres: longer than any pair
+  const auto all = train(dir / "all", o);
+  ASSERT_TRUE(all.completed);
+  EXPECT_EQ(mean_geometry_term(dir / "all", "emd_far"), 0.0);
+  const double p99 = mean_geometry_term(dir / "all", "emd_p99_mm");  // logged with or without the option
+  EXPECT_GT(p99, 1.0);
+  EXPECT_LT(p99, 2000.0);
+  EXPECT_TRUE(torch::equal(avatar::pose_avatar(all.avatar, world().model, f.params).points, reference));
+
+  o.loss.emd_max_distance = 0.1;
+  const auto near = train(dir / "near", o);
+  ASSERT_TRUE(near.completed);
+  const double far = mean_geometry_term(dir / "near", "emd_far");
+  EXPECT_GT(far, 0.0);
+  EXPECT_LT(far, 0.5);
+  const auto moved = (avatar::pose_avatar(near.avatar, world().model, f.params).points - reference).norm(2, -1);
+  EXPECT_GT(moved.max().item<double>(), 1e-5);
+  EXPECT_EQ(near.avatar.config.at("loss").at("emd_max_distance").get<double>(), 0.1);
+}
+
 }  // namespace
 }  // namespace spa::train

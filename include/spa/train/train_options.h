@@ -26,6 +26,14 @@ struct LossOptions {
   double ref_lbs_reg = 100, ref_offset_reg = 10;
   // (ref) squared distances in the EMD term; false: eq. (10) as printed (Euclidean).
   bool emd_squared = true;
+  // Metres; 0 = every pair (the paper; `cpu` uses 0.05). Pairs of the EMD assignment farther
+  // apart than this are left out of the EMD and normal terms. A bijection between the posed
+  // template and a capture (holes, debris, skin that stretches with the pose) must carry the mass
+  // the two do not share across the body: on bob 1 % of the pairs are 12-50 cm long, and their
+  // pull on DeltaNet made the avatar worse than no offsets at all, even on its training frames
+  // (docs/BENCHMARKS.md "EMD pairs across the body"). Scale it with the point spacing: the
+  // median pair of two samplings is about one spacing (12 mm at 9,258 points on a body).
+  double emd_max_distance = 0;
 };
 
 struct TrainOptions {
