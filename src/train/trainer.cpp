@@ -596,21 +596,19 @@ LossRow Trainer::step_geometry(torch::optim::Optimizer& opt, int64_t step) {
       torch::NoGradGuard ng;
       phi = geometry::emd_assignment(d.points.detach(), scans.points, emd_opts_);
     }
-    // How far the bijection stretches its pairs (train_log.csv: emd_p99_mm, the 99th percentile),
-    // and the pairs beyond emd_max_distance, left out of both terms (emd_far: their fraction).
+    // Squared length of each pair [B,N]; how far the bijection stretches them (train_log.csv:
+    // emd_p99_mm, the 99th percentile), and the pairs beyond emd_max_distance, left out of both
+    // terms (emd_far: their fraction).
+    const auto pair2 = (d.points - geometry::gather_points(scans.points, phi)).pow(2).sum(-1);
+    const auto gap2 = pair2.detach();
+    row["emd_p99_mm"] = 1e3 * std::sqrt(torch::quantile(gap2.flatten(), 0.99).item<double>());
     torch::Tensor near;  // [B,N] 1 for the pairs kept
-    {
-      torch::NoGradGuard ng;
-      const auto gap2 = (d.points - geometry::gather_points(scans.points, phi)).pow(2).sum(-1);
-      row["emd_p99_mm"] = 1e3 * std::sqrt(torch::quantile(gap2.flatten(), 0.99).item<double>());
-      if (L.emd_max_distance > 0) {
-        near = (gap2 <= L.emd_max_distance * L.emd_max_distance).to(torch::kFloat32);
-        row["emd_far"] = 1.0 - near.mean().item<double>();
-      }
+    if (L.emd_max_distance > 0) {
+      near = (gap2 <= L.emd_max_distance * L.emd_max_distance).to(torch::kFloat32);
+      row["emd_far"] = 1.0 - near.mean().item<double>();
     }
     if (L.emd) {
-      const auto y = geometry::gather_points(scans.points, phi);
-      auto d2 = (d.points - y).pow(2).sum(-1);
+      auto d2 = pair2;
       if (!L.emd_squared) d2 = (d2 + 1e-12).sqrt();
       auto w = ref ? region_w.gather(1, phi) : torch::full_like(d2, L.w_emd);
       if (partner.defined()) w = w * partner;
