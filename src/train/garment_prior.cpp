@@ -89,14 +89,10 @@ MatXf diffuse_skinning(const MatX3f& points, const VecXf& distance, const MatX3f
   return out;
 }
 
-MatXf harmonic_skinning(const MatX3f& points, const MatXf& weights, const std::vector<uint8_t>& anchor, int k,
-                        int64_t* interpolated) {
+std::vector<std::vector<int64_t>> garment_graph(const MatX3f& points, int k) {
+  SPA_CHECK(k > 0, "garment graph: k = {} must be > 0", k);
   const int64_t n = points.rows();
-  SPA_CHECK(weights.rows() == n && static_cast<int64_t>(anchor.size()) == n,
-            "harmonic_skinning: {} weight rows and {} anchor flags for {} points", weights.rows(), anchor.size(), n);
-  SPA_CHECK(k > 0, "harmonic_skinning: k = {} must be > 0", k);
-  if (interpolated) *interpolated = 0;
-  if (n == 0) return weights;
+  if (n == 0) return {};
   // The symmetric k-NN graph (an edge when either point is among the other's neighbours), without
   // edges longer than twice the median k-th neighbour distance: a small piece's k nearest points
   // can lie across a gap on another piece, and weights must not travel across it.
@@ -120,6 +116,18 @@ MatXf harmonic_skinning(const MatX3f& points, const MatXf& weights, const std::v
     std::sort(a.begin(), a.end());
     a.erase(std::unique(a.begin(), a.end()), a.end());
   }
+  return adj;
+}
+
+MatXf harmonic_skinning(const MatX3f& points, const MatXf& weights, const std::vector<uint8_t>& anchor, int k,
+                        int64_t* interpolated) {
+  const int64_t n = points.rows();
+  SPA_CHECK(weights.rows() == n && static_cast<int64_t>(anchor.size()) == n,
+            "harmonic_skinning: {} weight rows and {} anchor flags for {} points", weights.rows(), anchor.size(), n);
+  SPA_CHECK(k > 0, "harmonic_skinning: k = {} must be > 0", k);
+  if (interpolated) *interpolated = 0;
+  if (n == 0) return weights;
+  const std::vector<std::vector<int64_t>> adj = garment_graph(points, k);
   // Pieces of the graph without an anchor keep their rows (nothing to interpolate from).
   std::vector<int64_t> parent(static_cast<size_t>(n));
   std::iota(parent.begin(), parent.end(), 0);
@@ -206,7 +214,13 @@ void couple_garment(GarmentPrior& g, double beta) {
   SPA_CHECK(beta >= 0 && beta <= 1, "garment coupling: beta {} must be in [0, 1]", beta);
   SPA_CHECK(g.harmonic.defined() && g.diffused.defined(),
             "garment coupling: needs harmonic garment skinning (garment_skinning 'harmonic')");
-  g.weights = ((1 - beta) * g.harmonic + beta * g.diffused).contiguous();
+  set_garment_weights(g, (1 - beta) * g.harmonic + beta * g.diffused);
+}
+
+void set_garment_weights(GarmentPrior& g, const torch::Tensor& weights) {
+  SPA_CHECK(weights.dim() == 2 && weights.size(0) == g.size(), "garment weights: expected [{},J], got {} rows",
+            g.size(), weights.dim() == 2 ? weights.size(0) : -1);
+  g.weights = weights.to(torch::kCPU, torch::kFloat32).contiguous();
   g.labels = labels_of(Eigen::Map<const MatXf>(g.weights.data_ptr<float>(), g.weights.size(0), g.weights.size(1)));
 }
 

@@ -64,8 +64,8 @@ void TrainOptions::apply_json(const Json& j, const std::string& what) {
             "{}: garment_density ({}), garment_min_area ({}), garment_lbs ({}) and garment_surface ({}) must be >= 0, "
             "garment_distance ({}) and garment_sigma ({}) > 0", what, garment_density, garment_min_area, garment_lbs,
             garment_surface, garment_distance, garment_sigma);
-  SPA_CHECK(garment_skinning == "diffused" || garment_skinning == "harmonic",
-            "{}: garment_skinning = '{}': valid values are 'diffused' and 'harmonic'", what, garment_skinning);
+  SPA_CHECK(garment_skinning == "diffused" || garment_skinning == "harmonic" || garment_skinning == "fitted",
+            "{}: garment_skinning = '{}': valid values are 'diffused', 'harmonic' and 'fitted'", what, garment_skinning);
   SPA_CHECK(garment_coupling == -1 || (garment_coupling >= 0 && garment_coupling <= 1),
             "{}: garment_coupling is {}, expected -1 (fitted to the training scans) or a blend in [0, 1]", what,
             garment_coupling);

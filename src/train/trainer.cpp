@@ -32,6 +32,7 @@
 #include "spa/train/checkpoint.h"
 #include "spa/train/garment_coupling.h"
 #include "spa/train/garment_prior.h"
+#include "spa/train/garment_skinning_fit.h"
 #include "spa/train/loss_log.h"
 
 namespace spa::train {
@@ -125,6 +126,7 @@ class Trainer {
   bool lead() const { return group_->lead(); }
   void prepare_hand_priors();
   void couple_garment_to_limbs();
+  void fit_garment_weights();
   void resolve_auto_hand_skinning(const VecXi& scan_regions, const MatX3f& body_vertices);
   torch::Tensor lbs_reg_loss();
   // [B,N] 0 where a posed point lies beyond its frame's scan holes (scan_holes), else 1.
@@ -311,7 +313,7 @@ void Trainer::prepare() {
     go.distance = o_.garment_distance;
     go.sigma = o_.garment_sigma;
     go.min_area = o_.garment_min_area;
-    go.skinning = o_.garment_skinning;
+    go.skinning = o_.garment_skinning == "fitted" ? "harmonic" : o_.garment_skinning;
     const torch::Tensor wc = smplx_weights_.contiguous();
     const MatXf w = Eigen::Map<const MatXf>(wc.data_ptr<float>(), wc.size(0), wc.size(1));
     garment_ = garment_prior(template_scan_, to_matx3f(smplx_template_), to_matx3i(model_.faces()), w,
@@ -322,6 +324,7 @@ void Trainer::prepare() {
       log::info("garment points: {} of {} take skinning weights interpolated along the garment from those within "
                 "{} m of the body", garment_.interpolated, garment_.size(), go.distance + go.anchor_band);
       if (garment_.size() > 0) couple_garment_to_limbs();
+      if (garment_.size() > 0 && o_.garment_skinning == "fitted") fit_garment_weights();
     }
   }
 
@@ -425,6 +428,31 @@ void Trainer::couple_garment_to_limbs() {
     o_.garment_coupling = fit.beta;
   }
   if (o_.garment_coupling > 0) couple_garment(garment_, o_.garment_coupling);  // 0: the harmonic weights as they are
+}
+
+// garment_skinning "fitted": the coupled harmonic weights refined point by point on the training
+// scans (garment_skinning_fit.h), the target LBSNet is regularised to at the garment points.
+void Trainer::fit_garment_weights() {
+  std::vector<torch::Tensor> bones;
+  std::vector<const Mesh*> scans;
+  for (const auto& f : frames_) bones.push_back(f.bones), scans.push_back(&f.scan);
+  auto as_mat = [](const torch::Tensor& t) {
+    const torch::Tensor c = t.to(torch::kCPU, torch::kFloat32).contiguous();
+    return MatXf(Eigen::Map<const MatXf>(c.data_ptr<float>(), c.size(0), c.size(1)));
+  };
+  const auto t0 = std::chrono::steady_clock::now();
+  const GarmentSkinningFit fit = fit_garment_skinning(to_matx3f(garment_.positions), to_matx3f(garment_.normals),
+                                                      as_mat(garment_.weights), as_mat(garment_.diffused), bones, scans);
+  std::string curve, names;
+  for (const double d : fit.distance_mm) curve += fmt::format(" {:.2f}", d);
+  for (const int b : fit.bones) names += fmt::format(" {}", b);
+  log::info("garment skinning fitted on {} training scans in {:.1f} s: bones{}; mean distance of the LBS-posed garment "
+            "points to the scans (mm, start then per round){}; {:.0f} % of point-frame pairs matched",
+            scans.size(), std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), names, curve,
+            100.0 * fit.matched);
+  set_garment_weights(garment_, torch::from_blob(const_cast<float*>(fit.weights.data()),
+                                                 {fit.weights.rows(), fit.weights.cols()}, torch::kFloat32)
+                                    .clone());
 }
 
 // hand_skinning "auto": bare hands (the template scan's hand vertices, median, within

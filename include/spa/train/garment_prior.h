@@ -31,7 +31,8 @@ struct GarmentOptions {
   // thighs it hangs by). "harmonic": only the points at most distance + anchor_band from the
   // body (where the garment meets it: a skirt's waistband, where it touches a thigh) take them;
   // the rest interpolate them along the garment (harmonic_skinning), so a hem blends the waist
-  // it hangs from with the limbs it touches.
+  // it hangs from with the limbs it touches. ("fitted", a TrainOptions value, builds "harmonic"
+  // here; the trainer then fits the weights to its scans: garment_skinning_fit.h.)
   std::string skinning = "harmonic";
   double anchor_band = 0.01;  // metres
 };
@@ -54,6 +55,11 @@ struct GarmentPrior {
 MatXf diffuse_skinning(const MatX3f& points, const VecXf& distance, const MatX3f& body_vertices,
                        const MatXf& body_weights, double sigma);
 
+// The symmetric k-nearest-neighbour graph of a point cloud (an edge when either point is among the
+// other's k nearest), without edges longer than twice the median k-th neighbour distance: adjacency
+// lists, sorted. The graph along which garment weights are interpolated and smoothed.
+std::vector<std::vector<int64_t>> garment_graph(const MatX3f& points, int k);
+
 // Weights [N,J] interpolated along a point cloud's surface: `anchor` points keep their row of
 // `weights`; the others take the harmonic interpolation of the anchors' over the symmetric k-
 // nearest-neighbour graph (unit edge weights, none longer than twice the median k-th neighbour
@@ -74,6 +80,9 @@ GarmentPrior garment_prior(const Mesh& scan, const MatX3f& body_vertices, const 
 // Harmonic priors: weights = (1 - beta) harmonic + beta diffused (garment_coupling.h fits beta),
 // labels recomputed from them. beta in [0, 1].
 void couple_garment(GarmentPrior& garment, double beta);
+
+// Replaces the garment's skinning target (weights [G,J], rows summing to 1) and recomputes its labels.
+void set_garment_weights(GarmentPrior& garment, const torch::Tensor& weights);
 
 // Body faces [F_body] hidden under a loose garment: their centroid (template space) is farther than
 // `distance` from the template scan, so the scan shows the garment, not them (thighs under a
