@@ -42,13 +42,14 @@ TEST(TrainOptions, PresetsResolveAndUnknownKeysAreErrors) {
   EXPECT_THROW(TrainOptions::resolve("tiny", Json{{"hand_density", "dense"}}, "test"), Error);
   EXPECT_THROW(TrainOptions::resolve("tiny", Json{{"garment_density", -1}}, "test"), Error);
   EXPECT_THROW(TrainOptions::resolve("tiny", Json{{"garment_skinning", "geodesic"}}, "test"), Error);
-  EXPECT_EQ(TrainOptions::preset_options("tiny").garment_skinning, "harmonic");
+  EXPECT_EQ(TrainOptions::preset_options("tiny").garment_skinning, "fitted");
   EXPECT_EQ(TrainOptions::preset_options("cpu").garment_coupling, 0.0);  // the harmonic weights alone
   EXPECT_EQ(TrainOptions::resolve("tiny", Json{{"garment_coupling", 0.5}}, "test").garment_coupling, 0.5);
   EXPECT_EQ(TrainOptions::resolve("tiny", Json{{"garment_coupling", -1}}, "test").garment_coupling, -1.0);  // fit
   EXPECT_THROW(TrainOptions::resolve("tiny", Json{{"garment_coupling", 1.5}}, "test"), Error);
   EXPECT_THROW(TrainOptions::resolve("tiny", Json{{"garment_coupling", -0.5}}, "test"), Error);
   EXPECT_EQ(TrainOptions::resolve("tiny", Json{{"garment_skinning", "diffused"}}, "test").garment_skinning, "diffused");
+  EXPECT_EQ(TrainOptions::resolve("tiny", Json{{"garment_skinning", "harmonic"}}, "test").garment_skinning, "harmonic");
   EXPECT_EQ(TrainOptions::preset_options("paper").loss.emd_max_distance, 0.0);  // every EMD pair, as the authors
   EXPECT_EQ(TrainOptions::resolve("tiny", Json{{"loss", {{"emd_max_distance", 0.05}}}}, "test").loss.emd_max_distance, 0.05);
   try {

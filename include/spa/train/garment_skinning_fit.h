@@ -27,7 +27,7 @@
 namespace spa::train {
 
 struct GarmentSkinningFitOptions {
-  int iterations = 4;         // correspondence rounds
+  int iterations = 8;         // correspondence rounds (the distance still falls after 4 on a skirt)
   int max_bones = 8;          // K: the bones solved for (the others keep their start weights)
   double smooth = 1e-3;       // m^2 per unit weight difference across a graph edge
   double prior = 1e-6;        // m^2 per unit weight moved from the start

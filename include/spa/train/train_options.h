@@ -113,12 +113,14 @@ struct TrainOptions {
   // distances (the sheet stays a surface). Far pieces under garment_min_area m^2 are ignored.
   double garment_density = 0, garment_distance = 0.02, garment_sigma = 0.06, garment_min_area = 0.002;
   double garment_lbs = 1.0, garment_surface = 1.0;
-  // "harmonic" (the garment points at most garment_distance + 1 cm from the body keep the
-  // diffused weights, the rest interpolate them along the garment) or "diffused" (every garment
-  // point the diffused weights; sessions 9-15): GarmentOptions::skinning. Harmonic measured
-  // better on two skirt subjects (docs/BENCHMARKS.md "Garment points").
-  std::string garment_skinning = "harmonic";
-  // harmonic only: how far the garment follows the limbs beneath it, the blend (1 - c) harmonic +
+  // "fitted" (the harmonic weights, coupled as below, then fitted point by point to the training
+  // scans: train/garment_skinning_fit.h), "harmonic" (the garment points at most garment_distance
+  // + 1 cm from the body keep the diffused weights, the rest interpolate them along the garment)
+  // or "diffused" (every garment point the diffused weights; sessions 9-15):
+  // GarmentOptions::skinning. Fitted measured best on two skirt subjects (docs/BENCHMARKS.md
+  // "Garment points", session 20), harmonic before it.
+  std::string garment_skinning = "fitted";
+  // harmonic and fitted: how far the garment follows the limbs beneath it, the blend (1 - c) harmonic +
   // c diffused (train/garment_coupling.h). -1 fits c to the training scans before training; a value
   // in [0, 1] fixes it. 0 (the harmonic weights alone): fitting helped the demo preset on one skirt
   // subject and did not at the cpu preset (docs/BENCHMARKS.md "Garment points", session 18).
