@@ -219,6 +219,7 @@ TEST(GarmentPoints, TinyRunOnASkirtKeepsTheSkirtCovered) {
   const double coupling = with.avatar.config.value("garment_coupling", -2.0);
   EXPECT_GE(coupling, 0.0);
   EXPECT_LE(coupling, 1.0);
+  EXPECT_EQ(with.avatar.config.value("garment_skinning", std::string()), "fitted");  // the default, then fitted
   // Garment points stay on their seeds, on the template scan (the first training frame, translation
   // removed), with the normal of the face they lie on: fitted like the body's they settled midway
   // between a thin garment's two walls, and the mesher cancelled the walls there.
@@ -247,7 +248,7 @@ TEST(GarmentPoints, TinyRunOnASkirtKeepsTheSkirtCovered) {
   const double cov_with = garment_coverage_mm(w, with.avatar), cov_without = garment_coverage_mm(w, without.avatar);
   std::cout << "skirt coverage on test poses: " << cov_with << " mm with garment points, " << cov_without
             << " mm without\n";
-  EXPECT_LT(cov_with, 0.5 * cov_without);  // measured 10.8 vs 67.6 mm
+  EXPECT_LT(cov_with, 0.5 * cov_without);  // measured 11.0 vs 67.6 mm (fitted; 10.8 with the coupled harmonic weights)
   EXPECT_LT(cov_with, 20.0);
 }
 
