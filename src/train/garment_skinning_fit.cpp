@@ -133,7 +133,6 @@ GarmentSkinningFit fit_garment_skinning(const MatX3f& positions, const MatX3f& n
     return out;
   }
   const int64_t n = G * D;
-  Eigen::VectorXd u = Eigen::VectorXd::Zero(n);
   for (int it = 0; it < o.iterations; ++it) {
     std::vector<Eigen::MatrixXd> H(static_cast<size_t>(G), Eigen::MatrixXd::Zero(D, D));
     std::vector<Eigen::VectorXd> g(static_cast<size_t>(G), Eigen::VectorXd::Zero(D));
@@ -154,7 +153,7 @@ GarmentSkinningFit fit_garment_skinning(const MatX3f& positions, const MatX3f& n
     const Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> solver(A);
     SPA_CHECK(solver.info() == Eigen::Success, "garment skinning fit: the normal equations of {} unknowns are singular",
               n);
-    u = solver.solve(rhs);
+    const Eigen::VectorXd u = solver.solve(rhs);
     for (int64_t i = 0; i < G; ++i) {
       const Eigen::VectorXd dw = Z * u.segment(i * D, D);
       double mass = 0, kept = 0;

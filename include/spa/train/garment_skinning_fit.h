@@ -1,12 +1,13 @@
 // A loose garment's skinning weights fitted to the training scans, point by point (issue #21
 // section 2). Harmonic or diffused weights are guesses from the body: how far each part of a skirt
-// follows each thigh depends on its cut, and a guess that is off by 0.2 of a hip's weight puts the
-// hem 3 cm off at 30 degrees of flexion, and further in a crouch beyond every training pose. LBS
-// is linear in its weights, so with the bones known (the fits' template-to-frame transforms),
-// fitting the weights to posed scans is a linear least-squares problem once correspondences are
-// fixed (James and Twigg's skinning mesh animations, SSDR, with the bones given). Iterated as in
-// ICP: pose with the current weights, take each point's closest scan point (closer than a cap,
-// its face facing the same way: the other wall of a thin skirt does not count), solve, repeat.
+// follows each thigh depends on its cut, and a guess that is off by 0.2 of a hip's weight puts a
+// hem 40 cm below the hip 4 cm off at 30 degrees of flexion, more in a crouch beyond every
+// training pose. LBS is linear in its weights, so with the bones known (the fits'
+// template-to-frame transforms), fitting the weights to posed scans is a linear least-squares
+// problem once correspondences are fixed (James and Twigg's skinning mesh animations, SSDR, with
+// the bones given). Iterated as in ICP: pose with the current weights, take each point's closest
+// scan point (closer than a cap, its face facing the same way: the other wall of a thin skirt
+// does not count), solve, repeat.
 //
 // Unknowns: per point, the weights of the K bones the start and reach weights use most
 // (max_bones), around the start weights w0, in the plane where they keep their sum:
