@@ -8,7 +8,9 @@
 #include <numeric>
 
 #include "spa/avatar/shape_str.h"
+#include "spa/avatar/skinning.h"
 #include "spa/core/error.h"
+#include "spa/core/torch_eigen.h"
 #include "spa/geometry/closest_point.h"
 #include "spa/train/garment_prior.h"
 
@@ -61,7 +63,10 @@ GarmentSkinningFit fit_garment_skinning(const MatX3f& positions, const MatX3f& n
             o.iterations, o.max_bones, o.prior, o.cap, o.smooth, o.point_weight);
   const int64_t J = start.cols();
   const auto F = static_cast<int64_t>(scans.size());
-  std::vector<std::vector<Mat34>> T(static_cast<size_t>(F));
+  const torch::Tensor x = to_tensor(positions), nx = to_tensor(normals), w0 = to_tensor(start);
+  std::vector<torch::Tensor> bones_f;  // [1,J,4,4] per frame, for avatar::skin_points
+  std::vector<std::vector<Mat34>> T(static_cast<size_t>(F));  // the same, per bone, for the solved bones' columns
+  std::vector<MatX3f> p0;  // [G,3] per frame: the points posed with the start weights
   std::vector<geometry::ClosestPointQuery> query;
   std::vector<MatX3f> face_normals;
   for (int64_t f = 0; f < F; ++f) {
@@ -71,6 +76,8 @@ GarmentSkinningFit fit_garment_skinning(const MatX3f& positions, const MatX3f& n
               "garment skinning fit: frame {}'s bones must be [{},4,4], got {}", f, J, avatar::shape_str(b.sizes()));
     const float* d = b.data_ptr<float>();
     for (int64_t j = 0; j < J; ++j) T[f].push_back(Eigen::Map<const Mat34>(d + 16 * j));
+    bones_f.push_back(b.unsqueeze(0));
+    p0.push_back(to_matx3f(avatar::skin_points(x, torch::Tensor(), w0, bones_f.back()).points[0]));
     query.emplace_back(scans[f]->vertices, scans[f]->faces);
     face_normals.push_back(per_face_normals(scans[f]->vertices, scans[f]->faces));
   }
@@ -87,18 +94,11 @@ GarmentSkinningFit fit_garment_skinning(const MatX3f& positions, const MatX3f& n
   auto pass = [&](const MatXf& w, std::vector<Eigen::MatrixXd>* H, std::vector<Eigen::VectorXd>* g) {
     double dist = 0;
     int64_t matched = 0;
+    const torch::Tensor wt = to_tensor(w);
     for (int64_t f = 0; f < F; ++f) {
       const auto& Tf = T[static_cast<size_t>(f)];
-      MatX3f p(G, 3), n(G, 3);
-      at::parallel_for(0, G, 256, [&](int64_t b, int64_t e) {
-        for (int64_t i = b; i < e; ++i) {
-          Mat34 M = Mat34::Zero();
-          for (int64_t j = 0; j < J; ++j)
-            if (w(i, j) != 0) M += w(i, j) * Tf[static_cast<size_t>(j)];
-          p.row(i) = (M.leftCols<3>() * positions.row(i).transpose() + M.col(3)).transpose();
-          n.row(i) = (M.leftCols<3>() * normals.row(i).transpose()).normalized().transpose();
-        }
-      });
+      const avatar::SkinnedPoints posed = avatar::skin_points(x, nx, wt, bones_f[static_cast<size_t>(f)]);
+      const MatX3f p = to_matx3f(posed.points[0]), n = to_matx3f(posed.normals[0]);
       const std::vector<geometry::ClosestPoint> cp = query[static_cast<size_t>(f)].query_all(p);
       for (int64_t i = 0; i < G; ++i) dist += std::min<double>(cp[i].distance, o.cap);
       if (!H) continue;
@@ -108,15 +108,13 @@ GarmentSkinningFit fit_garment_skinning(const MatX3f& positions, const MatX3f& n
           const Eigen::Vector3f ns = face_normals[static_cast<size_t>(f)].row(cp[i].face).transpose();
           ok[i] = cp[i].distance <= o.cap && ns.dot(n.row(i).transpose()) >= o.min_cos;
           if (!ok[i]) continue;
-          // Columns: the solved bones' transforms of the point; p0 its position at the start weights.
+          // Columns: the solved bones' transforms of the point; r: from its start-weight position.
           const Eigen::Vector4f xh(positions(i, 0), positions(i, 1), positions(i, 2), 1.0f);
           Eigen::Matrix<double, 3, Eigen::Dynamic> C(3, K);
-          Eigen::Vector3d p0 = Eigen::Vector3d::Zero();
-          for (int64_t j = 0; j < J; ++j)
-            if (start(i, j) != 0) p0 += start(i, j) * (Tf[static_cast<size_t>(j)] * xh).cast<double>();
           for (int k = 0; k < K; ++k) C.col(k) = (Tf[static_cast<size_t>(out.bones[k])] * xh).cast<double>();
           const Eigen::MatrixXd B = C * Z;  // [3,D]: motion of the point per unit u
-          const Eigen::Vector3d r = cp[i].point.cast<double>() - p0, nd = ns.cast<double>();
+          const Eigen::Vector3d r = (cp[i].point - p0[static_cast<size_t>(f)].row(i).transpose()).cast<double>(),
+                                nd = ns.cast<double>();
           const Eigen::RowVectorXd a = nd.transpose() * B;
           (*H)[i] += (a.transpose() * a + o.point_weight * B.transpose() * B) / static_cast<double>(F);
           (*g)[i] += (a.transpose() * nd.dot(r) + o.point_weight * B.transpose() * r) / static_cast<double>(F);

@@ -450,9 +450,7 @@ void Trainer::fit_garment_weights() {
             "points to the scans (mm, start then per round){}; {:.0f} % of point-frame pairs matched",
             scans.size(), std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), names, curve,
             100.0 * fit.matched);
-  set_garment_weights(garment_, torch::from_blob(const_cast<float*>(fit.weights.data()),
-                                                 {fit.weights.rows(), fit.weights.cols()}, torch::kFloat32)
-                                    .clone());
+  set_garment_weights(garment_, to_tensor(fit.weights));
 }
 
 // hand_skinning "auto": bare hands (the template scan's hand vertices, median, within
