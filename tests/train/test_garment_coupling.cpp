@@ -9,17 +9,12 @@
 #include "spa/core/error.h"
 #include "spa/train/garment_coupling.h"
 #include "spa/train/garment_prior.h"
+#include "hanging_sheet.h"
 
 namespace spa::train {
 namespace {
 
-// Rotation by `angle` about the x axis through the origin (a hip flexing), as a 4x4 bone.
-torch::Tensor flex(double angle) {
-  auto b = torch::eye(4);
-  b[1][1] = std::cos(angle), b[1][2] = -std::sin(angle);
-  b[2][1] = std::sin(angle), b[2][2] = std::cos(angle);
-  return b;
-}
+using test::hip_flex;
 
 // The fit poses the garment with avatar::skin_points (tests/avatar/test_skinning.cpp); its blend of
 // two bones, checked here by hand for the [N,J] weights and one frame's bones the fit passes it.
@@ -41,25 +36,16 @@ TEST(GarmentCoupling, SkinPointsIsLinearBlendSkinning) {
 // (bone 1). Three frames flex the hip by -25, 15 and 30 degrees, each scan the sheet posed with the
 // blend 0.4: the fit must return 0.4, where the posed points lie on the scans.
 TEST(GarmentCoupling, FitRecoversTheBlendTheScansWereMadeWith) {
-  constexpr int n = 21;
-  MatX3f grid(n * n, 3);
-  for (int i = 0; i < n; ++i)
-    for (int j = 0; j < n; ++j) grid.row(i * n + j) << -0.1f + 0.01f * j, -0.3f - 0.01f * i, 0.0f;
-  MatX3i faces(2 * (n - 1) * (n - 1), 3);
-  int f = 0;
-  for (int i = 0; i + 1 < n; ++i)
-    for (int j = 0; j + 1 < n; ++j) {
-      const int a = i * n + j, b = a + 1, c = a + n, d = c + 1;
-      faces.row(f++) << a, c, b;
-      faces.row(f++) << b, c, d;
-    }
+  constexpr int n = test::kSheetN;
+  MatX3f grid = test::hanging_sheet();
+  const MatX3i faces = test::hanging_sheet_faces();
   const auto x = torch::from_blob(grid.data(), {n * n, 3}, torch::kFloat32).clone();
   const auto harmonic = torch::tensor({1.0f, 0.0f}).repeat({n * n, 1});
   const auto diffused = torch::tensor({0.0f, 1.0f}).repeat({n * n, 1});
   std::vector<torch::Tensor> bones;
   std::vector<Mesh> scans;
   for (const double deg : {-25.0, 15.0, 30.0}) {
-    bones.push_back(torch::stack({torch::eye(4), flex(deg * M_PI / 180)}));
+    bones.push_back(torch::stack({torch::eye(4), hip_flex(deg * M_PI / 180)}));
     Mesh m;
     m.vertices = grid;
     for (int v = 0; v < n * n; ++v) {  // the blend's rule written out: p = 0.6 x + 0.4 R x

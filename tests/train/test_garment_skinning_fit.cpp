@@ -7,54 +7,29 @@
 
 #include "spa/core/error.h"
 #include "spa/train/garment_skinning_fit.h"
+#include "hanging_sheet.h"
 
 namespace spa::train {
 namespace {
 
-constexpr int kN = 21;  // a 20 x 20 cm sheet on a 1 cm grid, 30-50 cm below a hip at the origin
-
-MatX3f sheet() {
-  MatX3f grid(kN * kN, 3);
-  for (int i = 0; i < kN; ++i)
-    for (int j = 0; j < kN; ++j) grid.row(i * kN + j) << -0.1f + 0.01f * j, -0.3f - 0.01f * i, 0.0f;
-  return grid;
-}
-
-MatX3i sheet_faces() {
-  MatX3i faces(2 * (kN - 1) * (kN - 1), 3);
-  int f = 0;
-  for (int i = 0; i + 1 < kN; ++i)
-    for (int j = 0; j + 1 < kN; ++j) {
-      const int a = i * kN + j, b = a + 1, c = a + kN, d = c + 1;
-      faces.row(f++) << a, c, b;  // facing +z
-      faces.row(f++) << b, c, d;
-    }
-  return faces;
-}
-
+constexpr int kN = test::kSheetN;  // hanging_sheet.h: 20 x 20 cm, 30-50 cm below the hip
 // The cut the scans show: the hip's weight grows from 0.1 at the top row to 0.5 at the hem.
 float true_hip_weight(int row) { return 0.1f + 0.4f * static_cast<float>(row) / (kN - 1); }
 
 // Bones: 0 the root (fixed), 1 the hip, flexed by `deg` about the x axis through the origin.
-torch::Tensor bones_at(double deg) {
-  const double a = deg * M_PI / 180;
-  auto hip = torch::eye(4);
-  hip[1][1] = std::cos(a), hip[1][2] = -std::sin(a);
-  hip[2][1] = std::sin(a), hip[2][2] = std::cos(a);
-  return torch::stack({torch::eye(4), hip});
-}
+torch::Tensor bones_at(double deg) { return torch::stack({torch::eye(4), test::hip_flex(deg * M_PI / 180)}); }
 
 // The sheet as a scan at flexion `deg`, each vertex posed by the rule with its true weight.
 Mesh scan_at(double deg) {
   const double a = deg * M_PI / 180;
   Mesh m;
-  m.vertices = sheet();
+  m.vertices = test::hanging_sheet();
   for (int v = 0; v < kN * kN; ++v) {
     const double w = true_hip_weight(v / kN), y = m.vertices(v, 1), z = m.vertices(v, 2);
     m.vertices(v, 1) = static_cast<float>((1 - w) * y + w * (std::cos(a) * y - std::sin(a) * z));
     m.vertices(v, 2) = static_cast<float>((1 - w) * z + w * (std::sin(a) * y + std::cos(a) * z));
   }
-  m.faces = sheet_faces();
+  m.faces = test::hanging_sheet_faces();
   return m;
 }
 
@@ -96,7 +71,7 @@ TEST(GarmentSkinningFit, RecoversTheWeightsTheScansWereMadeWithAndExtrapolates) 
   for (const auto& m : scans) ptrs.push_back(&m);
   GarmentSkinningFitOptions o;
   o.iterations = 6;
-  const GarmentSkinningFit fit = fit_garment_skinning(sheet(), up_normals(), on_bone(0), on_bone(1), bones, ptrs, o);
+  const GarmentSkinningFit fit = fit_garment_skinning(test::hanging_sheet(), up_normals(), on_bone(0), on_bone(1), bones, ptrs, o);
   ASSERT_EQ(fit.bones, (std::vector<int>{0, 1}));
   ASSERT_EQ(fit.distance_mm.size(), 7u);
   EXPECT_GT(fit.distance_mm.front(), 10.0);  // on the root alone the sheet misses the scans by centimetres
@@ -115,7 +90,7 @@ TEST(GarmentSkinningFit, RecoversTheWeightsTheScansWereMadeWithAndExtrapolates) 
   // weights, the sheet stays on that frame's scan; with the start weights it is far off.
   auto pose = [&](const MatXf& w) {
     const double a = 60.0 * M_PI / 180;
-    MatX3f p = sheet();
+    MatX3f p = test::hanging_sheet();
     for (int v = 0; v < kN * kN; ++v) {
       const double h = w(v, 1), y = p(v, 1);
       p(v, 1) = static_cast<float>((1 - h) * y + h * std::cos(a) * y);
@@ -132,7 +107,7 @@ TEST(GarmentSkinningFit, OneBoneKeepsTheStart) {
   const std::vector<torch::Tensor> bones = {bones_at(0.0).narrow(0, 0, 1)};
   const Mesh flat = scan_at(0.0);
   const MatXf w = MatXf::Ones(kN * kN, 1);
-  const GarmentSkinningFit fit = fit_garment_skinning(sheet(), up_normals(), w, w, bones, {&flat});
+  const GarmentSkinningFit fit = fit_garment_skinning(test::hanging_sheet(), up_normals(), w, w, bones, {&flat});
   EXPECT_EQ(fit.bones, (std::vector<int>{0}));
   EXPECT_TRUE(fit.weights.isApprox(w));
   ASSERT_EQ(fit.distance_mm.size(), 1u);
@@ -143,12 +118,12 @@ TEST(GarmentSkinningFit, BadShapesAreNamed) {
   const Mesh flat = scan_at(0.0);
   const std::vector<torch::Tensor> bones = {bones_at(0.0)};
   try {
-    fit_garment_skinning(sheet(), up_normals(), on_bone(0), MatXf::Zero(3, 2), bones, {&flat});
+    fit_garment_skinning(test::hanging_sheet(), up_normals(), on_bone(0), MatXf::Zero(3, 2), bones, {&flat});
     FAIL() << "expected an error";
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("reach [3,2]"), std::string::npos) << e.what();
   }
-  EXPECT_THROW(fit_garment_skinning(sheet(), up_normals(), on_bone(0), on_bone(1), {torch::eye(4).unsqueeze(0)}, {&flat}),
+  EXPECT_THROW(fit_garment_skinning(test::hanging_sheet(), up_normals(), on_bone(0), on_bone(1), {torch::eye(4).unsqueeze(0)}, {&flat}),
                Error);  // [1,4,4] bones for 2 joints
 }
 
