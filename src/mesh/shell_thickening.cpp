@@ -14,9 +14,9 @@
 namespace spa::mesh {
 
 ShellThickening thicken_thin_shells(const MatX3f& points, const MatX3f& normals, const ShellThickeningOptions& o) {
-  SPA_CHECK(o.target > 0 && o.lateral > 0 && o.smoothing >= 0,
-            "thicken_thin_shells: target {} and lateral {} must be > 0, smoothing {} >= 0", o.target, o.lateral,
-            o.smoothing);
+  SPA_CHECK(o.target > 0 && o.lateral > 0 && o.smoothing >= 0 && o.crossed >= 0 && o.crossed < o.target,
+            "thicken_thin_shells: target {} and lateral {} must be > 0, smoothing {} >= 0, crossed {} in [0, target)",
+            o.target, o.lateral, o.smoothing, o.crossed);
   SPA_CHECK(points.rows() == normals.rows(), "thicken_thin_shells: {} points but {} normals", points.rows(),
             normals.rows());
   const int64_t N = points.rows();
@@ -24,20 +24,23 @@ ShellThickening thicken_thin_shells(const MatX3f& points, const MatX3f& normals,
   const geometry::KdTree tree(points);
   const float lateral2 = static_cast<float>(o.lateral * o.lateral);
   const float target = static_cast<float>(o.target), half = 0.5f * target;
+  const float crossed = static_cast<float>(o.crossed);
   // The candidates (depth 0..target along -n, within `lateral` of the normal line) fill a
   // cylinder; one ball query around its centre finds them all and returns ~4x fewer points than a
   // ball around the point itself. Only thin points look in front (for the gap cap).
   const float ball2 = half * half + lateral2;
   constexpr float inf = std::numeric_limits<float>::infinity();
   VecXf raw = VecXf::Zero(N), thickness = VecXf::Constant(N, inf), cap = VecXf::Constant(N, inf);
-  auto opposed_within = [&](int64_t p, const Eigen::Vector3f& centre, float sign) {
+  // s_min: the nearest depth that counts (in front: opposed points nearer than `crossed` are the
+  // sheet's own other side pushed through it by noise, not a gap to keep open).
+  auto opposed_within = [&](int64_t p, const Eigen::Vector3f& centre, float sign, float s_min) {
     const Eigen::Vector3f x = points.row(p), n = U.row(p);
     float best = inf;
     for (const auto& [j, d2] : tree.radius(centre.data(), ball2)) {
       if (j == p || n.dot(U.row(j)) >= o.opposed_cos) continue;
       const Eigen::Vector3f d = points.row(j).transpose() - x;
       const float s = sign * d.dot(n);
-      if (s < 0 || s > target || d.squaredNorm() - s * s > lateral2) continue;
+      if (s < s_min || s > target || d.squaredNorm() - s * s > lateral2) continue;
       best = std::min(best, s);
     }
     return best;
@@ -45,12 +48,12 @@ ShellThickening thicken_thin_shells(const MatX3f& points, const MatX3f& normals,
   at::parallel_for(0, N, 1024, [&](int64_t b, int64_t e) {
     for (int64_t p = b; p < e; ++p) {
       const Eigen::Vector3f x = points.row(p), n = U.row(p);
-      const float behind = opposed_within(p, x - half * n, -1);  // the other side of a sheet
+      const float behind = opposed_within(p, x - half * n, -1, 0);  // the other side of a sheet
       thickness[p] = behind;
       if (!(behind < target)) continue;
       // Never close a gap (two fingers, an arm and the torso): each side takes at most gap_share
       // of the clearance in front of it.
-      cap[p] = o.gap_share * opposed_within(p, x + half * n, 1);
+      cap[p] = o.gap_share * opposed_within(p, x + half * n, 1, crossed);
       raw[p] = std::min(0.5f * (target - behind), cap[p]);
     }
   });
@@ -79,7 +82,7 @@ ShellThickening thicken_thin_shells(const MatX3f& points, const MatX3f& normals,
         float limit = cap[p];
         if (!std::isfinite(limit)) {  // a neighbour of a sheet: its own gap was not measured yet
           const Eigen::Vector3f x = points.row(p), n = U.row(p);
-          limit = o.gap_share * opposed_within(p, x + half * n, 1);
+          limit = o.gap_share * opposed_within(p, x + half * n, 1, crossed);
         }
         offset[p] = std::min(sw > 0 ? static_cast<float>(s / sw) : raw[p], limit);
       }

@@ -22,6 +22,11 @@ struct ShellThickeningOptions {
   double smoothing = 0;     // radius over which offsets are averaged on each side, metres (0 = none)
   float opposed_cos = -0.8f;  // a neighbour is on the opposite side when the normals' cosine is below this
   float gap_share = 0.4f;     // each side of a sheet moves at most this share of the free space in front of it
+  // Opposed points less than this far in front of a sheet point are its own other side, crossed
+  // over by noise (a posed avatar's two skirt sides, a few mm apart, move independently), not a
+  // gap: they do not cap its thickening. Metres, in [0, target); 0 = every opposed point in front
+  // is a gap.
+  double crossed = 0;
 };
 
 struct ShellThickening {
