@@ -152,6 +152,8 @@ Mesh spectral(const MatX3f& points, const MatX3f& normals, const MesherOptions& 
   SPA_CHECK(o.project_to_points >= -1 && o.project_to_points <= 1,
             "reconstruct_surface: project_to_points {} must be -1 (auto), 0 or 1", o.project_to_points);
   SPA_CHECK(o.shell_voxels >= 0, "reconstruct_surface: shell_voxels {} must be >= 0", o.shell_voxels);
+  SPA_CHECK(o.shell_target_voxels >= 0, "reconstruct_surface: shell_target_voxels {} must be >= 0",
+            o.shell_target_voxels);
   SPA_CHECK(o.shell_crossed_voxels >= 0, "reconstruct_surface: shell_crossed_voxels {} must be >= 0",
             o.shell_crossed_voxels);
   SpectralOptions so;
@@ -168,7 +170,8 @@ Mesh spectral(const MatX3f& points, const MatX3f& normals, const MesherOptions& 
     const auto [h, spacing] = spectral_voxel_and_spacing(points, so);
     so.spacing = spacing;
     ShellThickeningOptions to;
-    to.target = o.shell_voxels * h;
+    to.detect = o.shell_voxels * h;
+    to.target = std::max(o.shell_target_voxels, o.shell_voxels) * h;
     to.crossed = std::min(o.shell_crossed_voxels * h, 0.5 * to.target);
     to.lateral = std::max(1.5 * spacing, h);
     to.smoothing = std::max(2 * spacing, 1.5 * h);

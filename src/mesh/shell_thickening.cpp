@@ -14,9 +14,11 @@
 namespace spa::mesh {
 
 ShellThickening thicken_thin_shells(const MatX3f& points, const MatX3f& normals, const ShellThickeningOptions& o) {
-  SPA_CHECK(o.target > 0 && o.lateral > 0 && o.smoothing >= 0 && o.crossed >= 0 && o.crossed < o.target,
-            "thicken_thin_shells: target {} and lateral {} must be > 0, smoothing {} >= 0, crossed {} in [0, target)",
-            o.target, o.lateral, o.smoothing, o.crossed);
+  SPA_CHECK(o.target > 0 && o.lateral > 0 && o.smoothing >= 0 && o.crossed >= 0 && o.crossed < o.target &&
+                o.detect >= 0 && o.detect <= o.target,
+            "thicken_thin_shells: target {} and lateral {} must be > 0, smoothing {} >= 0, crossed {} in [0, target), "
+            "detect {} in [0, target]",
+            o.target, o.lateral, o.smoothing, o.crossed, o.detect);
   SPA_CHECK(points.rows() == normals.rows(), "thicken_thin_shells: {} points but {} normals", points.rows(),
             normals.rows());
   const int64_t N = points.rows();
@@ -25,6 +27,7 @@ ShellThickening thicken_thin_shells(const MatX3f& points, const MatX3f& normals,
   const float lateral2 = static_cast<float>(o.lateral * o.lateral);
   const float target = static_cast<float>(o.target), half = 0.5f * target;
   const float crossed = static_cast<float>(o.crossed);
+  const float detect = o.detect > 0 ? static_cast<float>(o.detect) : target;
   // The candidates (depth 0..target along -n, within `lateral` of the normal line) fill a
   // cylinder; one ball query around its centre finds them all and returns ~4x fewer points than a
   // ball around the point itself. Only thin points look in front (for the gap cap).
@@ -50,7 +53,7 @@ ShellThickening thicken_thin_shells(const MatX3f& points, const MatX3f& normals,
       const Eigen::Vector3f x = points.row(p), n = U.row(p);
       const float behind = opposed_within(p, x - half * n, -1, 0);  // the other side of a sheet
       thickness[p] = behind;
-      if (!(behind < target)) continue;
+      if (!(behind < detect)) continue;
       // Never close a gap (two fingers, an arm and the torso): each side takes at most gap_share
       // of the clearance in front of it.
       cap[p] = o.gap_share * opposed_within(p, x + half * n, 1, crossed);

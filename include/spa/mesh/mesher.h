@@ -34,9 +34,10 @@ struct MesherOptions {
   bool density_weights = true;    // weight each normal by the local area per point (uneven sampling)
   int project_to_points = -1;     // move the vertices onto the points' APSS surface (spa/mesh/point_projection.h):
                                   // -1 auto (when the points are sparser than the voxels), 0 off, 1 on
-  double shell_voxels = 4;        // sheets thinner than this many voxels (opposed normals behind a point) are
+  double shell_voxels = 2.5;      // sheets thinner than this many voxels (opposed normals behind a point) are
                                   // thickened before the solve and thinned back after (spa/mesh/shell_thickening.h);
                                   // 0 = off
+  double shell_target_voxels = 4;   // ... thickened to this many voxels (at least shell_voxels)
   double shell_crossed_voxels = 1;  // opposed points this many voxels in front of a sheet point are its other side
                                     // crossed over by noise, not a gap (ShellThickeningOptions::crossed)
 };

@@ -18,6 +18,9 @@ namespace spa::mesh {
 
 struct ShellThickeningOptions {
   double target = 0;        // sheet thickness to reach, metres (> 0)
+  double detect = 0;        // only sheets thinner than this are thickened, metres, in (0, target]; 0 = target
+                            // (a thicker target than detection keeps 15 mm fingers solid while a 3 mm skirt
+                            // gets room for its noise)
   double lateral = 0;       // how far sideways (perpendicular to the normal) the opposite side may lie, metres (> 0)
   double smoothing = 0;     // radius over which offsets are averaged on each side, metres (0 = none)
   float opposed_cos = -0.8f;  // a neighbour is on the opposite side when the normals' cosine is below this
