@@ -21,7 +21,7 @@ int verb_animate(const Args& args) {
   fs::path avatar_dir, motion, out, model_path;
   std::string mesher = "spectral", frames, format = "ply", export_format, topology = "remesh";
   int depth = 9, resolution = 0, keyframes = 1;
-  bool points = false, render = false, no_stretch_fill = false;
+  bool points = false, render = false;
   CommonOptions common;
   DistOptions dist_options;
   app.add_option("--avatar", avatar_dir, "Avatar folder (spa train or spa compose output)")->required();
@@ -43,8 +43,6 @@ int verb_animate(const Args& args) {
   app.add_option("--topology", topology,
                  "remesh: a new surface per frame; fixed: the rest mesh moved per frame (what glb-baked holds)")
       ->capture_default_str();
-  app.add_flag("--no-stretch-fill", no_stretch_fill,
-               "Mesh the posed points alone, without points where posing stretched them apart");
   add_dist_options(app, dist_options);
   add_common_options(app, common);
   if (auto rc = parse_args(app, args)) return *rc;
@@ -95,7 +93,6 @@ int verb_animate(const Args& args) {
   opts.mesher.verbose = common.verbose;
   opts.format = format;
   opts.write_points = points;
-  opts.stretch_fill.enabled = !no_stretch_fill;
   opts.render = render;
   opts.verbose = common.verbose;
   if (sharded) opts.shard = group->rank(), opts.shards = group->size();

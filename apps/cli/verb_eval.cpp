@@ -18,8 +18,7 @@ int verb_eval(const Args& args) {
   std::string split = "test", frames, mesher = "spectral";
   int samples = 10000, iou_grid = 128, depth = 9;
   uint64_t seed = 0;
-  bool no_baselines = false, no_stretch_fill = false;
-  double stretch = pipeline::StretchFillOptions{}.stretch;
+  bool no_baselines = false;
   CommonOptions common;
   DistOptions dist_options;
   app.add_option("--avatar", avatar_dir, "Avatar folder")->required();
@@ -34,10 +33,6 @@ int verb_eval(const Args& args) {
   app.add_option("--iou-grid", iou_grid, "Cells per axis of the volumetric IoU grid")->capture_default_str();
   app.add_option("--seed", seed, "Sampling seed")->capture_default_str();
   app.add_flag("--no-baselines", no_baselines, "Skip the SMPL-X and scan-points reference rows");
-  app.add_flag("--no-stretch-fill", no_stretch_fill,
-               "Mesh the avatar's posed points alone, without points where posing stretched them apart");
-  app.add_option("--stretch", stretch, "Stretch fill: posed / rest length of a neighbour edge that gets points")
-      ->capture_default_str();
   add_dist_options(app, dist_options);
   add_common_options(app, common);
   if (auto rc = parse_args(app, args)) return *rc;
@@ -58,8 +53,6 @@ int verb_eval(const Args& args) {
   opts.metrics.iou_grid = iou_grid;
   opts.metrics.seed = seed;
   opts.baselines = !no_baselines;
-  opts.stretch_fill.enabled = !no_stretch_fill;
-  opts.stretch_fill.stretch = stretch;
   if (group) opts.shard = group->rank(), opts.shards = group->size();
   auto report = pipeline::evaluate_avatar(avatar, model, subject, opts);
   if (group && group->size() > 1) {

@@ -99,7 +99,6 @@ PosedPoints pose_avatar(const Avatar& avatar, const body::SmplxModel& model, con
     field = corrective_field(model, p, avatar.mean_betas, avatar.A_template.to(device));
     anchors = avatar_body_anchors(avatar, model).to(device);
   }
-  if (o.return_weights) out.weights = torch::empty({B, N, bones.size(1)}, avatar.points.options());
   const int64_t chunk = std::max<int64_t>(1, o.chunk);
   for (int64_t s = 0; s < N; s += chunk) {
     const int64_t e = std::min(N, s + chunk);
@@ -109,7 +108,6 @@ PosedPoints pose_avatar(const Avatar& avatar, const body::SmplxModel& model, con
     auto d = deform_points(dn, ln, avatar.points.slice(0, s, e), avatar.normals.slice(0, s, e), cond, bones, dopt);
     out.points.slice(1, s, e).copy_(d.points);
     out.normals.slice(1, s, e).copy_(d.normals);
-    if (o.return_weights) out.weights.slice(1, s, e).copy_(d.weights.expand({B, e - s, bones.size(1)}));
   }
   if (o.add_translation && p.transl.defined()) out.points += p.transl.to(torch::kFloat32).unsqueeze(1);
   out.labels = avatar.labels;

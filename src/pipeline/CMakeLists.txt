@@ -6,5 +6,4 @@ target_sources(spa_core PRIVATE
   ${CMAKE_CURRENT_SOURCE_DIR}/export_avatar.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/fixed_topology.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/motion_source.cpp
-  ${CMAKE_CURRENT_SOURCE_DIR}/stretch_fill.cpp
 )

@@ -85,36 +85,18 @@ Mesh animate_frame(const CompositeAvatar& avatar, const body::SmplxModel& model,
   std::map<std::string, double> local;
   auto& st = stages ? *stages : local;
   auto t = Clock::now();
-  const bool fill = !options.fixed && options.stretch_fill.enabled;
-  PosedComposite posed = pose_composite(avatar, model, params, fill);
+  PosedComposite posed = pose_composite(avatar, model, params);
   st["pose"] += since(t);
+  t = Clock::now();
   Mesh mesh;
   if (options.fixed) {
-    t = Clock::now();
     mesh = fixed_topology_frame(*options.fixed, posed.points);  // colours are the rest mesh's
     st["mesh"] += since(t);
   } else {
-    const PosedComposite* to_mesh = &posed;
-    PosedComposite filled;
-    if (fill) {
-      t = Clock::now();
-      filled.points = posed.points;
-      filled.normals = posed.normals;
-      filled.colors = posed.colors;
-      filled.labels = posed.labels;
-      const StretchGraph graph = stretch_graph(posed.rest, posed.rest_normals, options.stretch_fill);
-      const StretchFillStats fill_stats = fill_stretched_gaps(graph, posed.weights, options.stretch_fill, &filled);
-      if (options.verbose)
-        log::info("stretch fill: {} points on {} stretched edges (of {})", fill_stats.added_points, fill_stats.stretched_edges,
-                  graph.a.size());
-      to_mesh = &filled;
-      st["fill"] += since(t);
-    }
-    t = Clock::now();
-    mesh = mesh::reconstruct_surface(to_mesh->points, to_mesh->normals, options.mesher);
+    mesh = mesh::reconstruct_surface(posed.points, posed.normals, options.mesher);
     st["mesh"] += since(t);
     t = Clock::now();
-    mesh.colors = aggregate_vertex_colors(mesh.vertices, to_mesh->points, to_mesh->colors, options.color_neighbours);
+    mesh.colors = aggregate_vertex_colors(mesh.vertices, posed.points, posed.colors, options.color_neighbours);
     st["colour"] += since(t);
   }
   if (posed_out) *posed_out = std::move(posed);

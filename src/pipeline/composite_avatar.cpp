@@ -130,21 +130,15 @@ void compose_avatars(const fs::path& base_dir, const fs::path& donor_dir, const 
 }
 
 PosedComposite pose_composite(const CompositeAvatar& avatar, const body::SmplxModel& model,
-                              const body::SmplxParams& params, bool rest_and_weights) {
+                              const body::SmplxParams& params) {
   torch::NoGradGuard no_grad;
-  std::vector<torch::Tensor> pts, nrm, col, lab, rest, rest_nrm, wts;
+  std::vector<torch::Tensor> pts, nrm, col, lab;
   for (const auto& c : avatar.components) {
     if (c.indices.numel() == 0) continue;
     avatar::PoseOptions po;
     po.decode_colors = c.appearance == c.geometry;
-    po.return_weights = rest_and_weights;
     const auto posed = avatar::pose_avatar(*c.geometry, model, params, po);
     const auto idx = c.indices.to(posed.points.device());
-    if (rest_and_weights) {
-      rest.push_back(c.geometry->points.index_select(0, idx));
-      rest_nrm.push_back(c.geometry->normals.index_select(0, idx));
-      wts.push_back(posed.weights[0].index_select(0, idx));
-    }
     pts.push_back(posed.points[0].index_select(0, idx));
     nrm.push_back(posed.normals[0].index_select(0, idx));
     lab.push_back(posed.labels.index_select(0, idx));
@@ -162,12 +156,6 @@ PosedComposite pose_composite(const CompositeAvatar& avatar, const body::SmplxMo
   out.colors = to_matx3f(torch::cat(col).clamp(0, 1));
   const auto l = torch::cat(lab).to(torch::kCPU, torch::kInt32).contiguous();
   out.labels = Eigen::Map<const VecXi>(l.data_ptr<int32_t>(), l.numel());
-  if (rest_and_weights) {
-    out.rest = to_matx3f(torch::cat(rest));
-    out.rest_normals = to_matx3f(torch::cat(rest_nrm));
-    const auto w = torch::cat(wts).to(torch::kCPU, torch::kFloat32).contiguous();
-    out.weights = Eigen::Map<const MatXf>(w.data_ptr<float>(), w.size(0), w.size(1));
-  }
   return out;
 }
 

@@ -58,7 +58,6 @@ EvalReport evaluate_avatar(const CompositeAvatar& avatar, const body::SmplxModel
   const auto face = membership(model.num_vertices(), model.face_vertex_ids());
   AnimateOptions ao;
   ao.mesher = options.mesher;
-  ao.stretch_fill = options.stretch_fill;
   const torch::Tensor train_poses = training_poses(subject, model);
   Progress progress("eval", end - begin);
   for (int64_t i = begin; i < end; ++i) {

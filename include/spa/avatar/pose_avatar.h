@@ -55,7 +55,6 @@ Deformed deform_points(nn::DeltaNet& delta_net, nn::LbsNet& lbs_net, const torch
 struct PoseOptions {
   bool add_translation = true;  // add params.transl (world coordinates, like the body model's vertices)
   bool decode_colors = true;
-  bool return_weights = false;  // fill PosedPoints::weights
   int64_t chunk = 65536;        // points per network evaluation (bounds memory)
 };
 
@@ -64,7 +63,6 @@ struct PosedPoints {
   torch::Tensor normals;  // [B,N,3] unit
   torch::Tensor labels;   // [N] int64 part ids
   torch::Tensor colors;   // [N,3] in 0..1 (undefined unless decode_colors)
-  torch::Tensor weights;  // [B,N,J] the skinning weights used (undefined unless return_weights)
 };
 
 // Poses a trained avatar to every pose in `params` (B >= 1), without gradients. The model must

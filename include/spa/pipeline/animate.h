@@ -12,7 +12,6 @@
 #include "spa/mesh/mesher.h"
 #include "spa/pipeline/composite_avatar.h"
 #include "spa/pipeline/motion_source.h"
-#include "spa/pipeline/stretch_fill.h"
 
 namespace spa::pipeline {
 
@@ -25,9 +24,6 @@ struct AnimateOptions {
   bool render = false;              // a PNG per frame and a contact sheet
   int color_neighbours = 4;         // K of the inverse-distance colour aggregation (METHOD.md section 7)
   bool verbose = false;             // per-stage timing breakdown
-  // Points added where posing stretched the point set open, for the mesher only (stretch_fill.h;
-  // the posed points written with write_points are the avatar's own).
-  StretchFillOptions stretch_fill;
   // Set: each frame's mesh is this rest mesh moved (fixed_topology.h, what the baked glTF holds)
   // instead of a new surface meshed from the posed points.
   const FixedTopology* fixed = nullptr;

@@ -60,11 +60,8 @@ struct PosedComposite {
   MatX3f points, normals;  // [N,3] world (translation added), unit normals
   MatX3f colors;           // [N,3] 0..1, decoded by each component's appearance decoder
   VecXi labels;            // [N] part ids
-  // Only with rest_and_weights (the stretch fill, stretch_fill.h):
-  MatX3f rest, rest_normals;  // [N,3] template-space positions (before DeltaNet) and normals
-  MatXf weights;              // [N,J] the skinning weights each point was posed with
 };
 PosedComposite pose_composite(const CompositeAvatar& avatar, const body::SmplxModel& model,
-                              const body::SmplxParams& params /* B = 1 */, bool rest_and_weights = false);
+                              const body::SmplxParams& params /* B = 1 */);
 
 }  // namespace spa::pipeline

@@ -19,7 +19,6 @@ struct EvalOptions {
   std::string split = "test";  // train | test
   FrameRange range;
   mesh::MesherOptions mesher;
-  StretchFillOptions stretch_fill;  // the avatar's mesher input (stretch_fill.h)
   eval::MetricOptions metrics;
   bool baselines = true;       // also evaluate the SMPL-X body and the meshed scan points
   int64_t scan_points = 0;     // points sampled from the scan for the upper-bar row (0 = avatar's N)
