@@ -25,38 +25,38 @@ ShellThickening thicken_thin_shells(const MatX3f& points, const MatX3f& normals,
   MatX3f U = normals.rowwise().normalized();
   const geometry::KdTree tree(points);
   const float lateral2 = static_cast<float>(o.lateral * o.lateral);
-  const float target = static_cast<float>(o.target), half = 0.5f * target;
+  const float target = static_cast<float>(o.target);
   const float crossed = static_cast<float>(o.crossed);
   const float detect = o.detect > 0 ? static_cast<float>(o.detect) : target;
-  // The candidates (depth 0..target along -n, within `lateral` of the normal line) fill a
-  // cylinder; one ball query around its centre finds them all and returns ~4x fewer points than a
-  // ball around the point itself. Only thin points look in front (for the gap cap).
-  const float ball2 = half * half + lateral2;
   constexpr float inf = std::numeric_limits<float>::infinity();
   VecXf raw = VecXf::Zero(N), thickness = VecXf::Constant(N, inf), cap = VecXf::Constant(N, inf);
-  // s_min: the nearest depth that counts (in front: opposed points nearer than `crossed` are the
-  // sheet's own other side pushed through it by noise, not a gap to keep open).
-  auto opposed_within = [&](int64_t p, const Eigen::Vector3f& centre, float sign, float s_min) {
+  // The nearest opposed point at depth s_min..depth along sign * n, within `lateral` of the normal
+  // line. The candidates fill a cylinder; one ball query around its centre finds them all and
+  // returns ~4x fewer points than a ball around the point itself. Behind, the depth is `detect`
+  // (the search costs what the thinnest sheet asked for, not the target); in front it is `target`
+  // and s_min is `crossed` (nearer opposed points are the sheet's own other side pushed through
+  // it by noise, not a gap to keep open). Only thin points look in front (for the gap cap).
+  auto opposed_within = [&](int64_t p, float sign, float s_min, float depth) {
     const Eigen::Vector3f x = points.row(p), n = U.row(p);
+    const Eigen::Vector3f centre = x + (sign * 0.5f * depth) * n;
     float best = inf;
-    for (const auto& [j, d2] : tree.radius(centre.data(), ball2)) {
+    for (const auto& [j, d2] : tree.radius(centre.data(), 0.25f * depth * depth + lateral2)) {
       if (j == p || n.dot(U.row(j)) >= o.opposed_cos) continue;
       const Eigen::Vector3f d = points.row(j).transpose() - x;
       const float s = sign * d.dot(n);
-      if (s < s_min || s > target || d.squaredNorm() - s * s > lateral2) continue;
+      if (s < s_min || s > depth || d.squaredNorm() - s * s > lateral2) continue;
       best = std::min(best, s);
     }
     return best;
   };
   at::parallel_for(0, N, 1024, [&](int64_t b, int64_t e) {
     for (int64_t p = b; p < e; ++p) {
-      const Eigen::Vector3f x = points.row(p), n = U.row(p);
-      const float behind = opposed_within(p, x - half * n, -1, 0);  // the other side of a sheet
+      const float behind = opposed_within(p, -1, 0, detect);  // the other side of a sheet
       thickness[p] = behind;
       if (!(behind < detect)) continue;
       // Never close a gap (two fingers, an arm and the torso): each side takes at most gap_share
       // of the clearance in front of it.
-      cap[p] = o.gap_share * opposed_within(p, x + half * n, 1, crossed);
+      cap[p] = o.gap_share * opposed_within(p, 1, crossed, target);
       raw[p] = std::min(0.5f * (target - behind), cap[p]);
     }
   });
@@ -83,10 +83,8 @@ ShellThickening thicken_thin_shells(const MatX3f& points, const MatX3f& normals,
           s += w * raw[j];
         }
         float limit = cap[p];
-        if (!std::isfinite(limit)) {  // a neighbour of a sheet: its own gap was not measured yet
-          const Eigen::Vector3f x = points.row(p), n = U.row(p);
-          limit = o.gap_share * opposed_within(p, x + half * n, 1, crossed);
-        }
+        if (!std::isfinite(limit))  // a neighbour of a sheet: its own gap was not measured yet
+          limit = o.gap_share * opposed_within(p, 1, crossed, target);
         offset[p] = std::min(sw > 0 ? static_cast<float>(s / sw) : raw[p], limit);
       }
     });
