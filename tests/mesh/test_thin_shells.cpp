@@ -116,5 +116,73 @@ TEST(ShellThickening, TwoSidesOfASheetMoveApartAndBack) {
   EXPECT_THROW(thicken_thin_shells(p, q, ShellThickeningOptions{}), Error);
 }
 
+// Two planes of n x n points `gap` apart (5 mm grid), normals pointing away from each other;
+// rows [0, n^2) are the +y side.
+void two_sided_sheet(int n, float gap, MatX3f* p, MatX3f* q) {
+  p->resize(2 * n * n, 3);
+  q->resize(2 * n * n, 3);
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < n; ++j)
+      for (int s = 0; s < 2; ++s) {
+        const int r = s * n * n + i * n + j;
+        p->row(r) << 0.005f * i, (s ? -0.5f : 0.5f) * gap, 0.005f * j;
+        q->row(r) << 0, s ? -1.f : 1.f, 0;
+      }
+}
+
+TEST(ShellThickening, CrossedSidesAreUncrossedNotTakenForAGap) {
+  // A 2 mm sheet where every 4th point of the +y side, in both directions, has dipped 3 mm, to
+  // 1 mm *behind* the -y side (a posed skirt's two sides move independently and 7 % of its
+  // points cross). Without `crossed`, each dipped point sees the -y side 1 mm in front, a gap,
+  // and is capped at 40 % of it, as is the point below it: the sides stay crossed and cancel.
+  // With it, the dipped point takes its side's averaged push and ends up in front again.
+  const int n = 30;
+  MatX3f p, q;
+  two_sided_sheet(n, 0.002f, &p, &q);
+  std::vector<int> patch;
+  for (int i = 4; i < n - 4; i += 4)
+    for (int j = 4; j < n - 4; j += 4) {
+      patch.push_back(i * n + j);
+      p(i * n + j, 1) = -0.002f;
+    }
+  ShellThickeningOptions o;
+  o.target = 0.01;
+  o.lateral = 0.006;
+  o.smoothing = 0.01;
+  const auto worst_crossing = [&](const ShellThickening& t) {
+    float worst = -1;  // how far the dipped points lie in front of the -y side below them (> 0: uncrossed)
+    for (int r : patch) worst = worst < 0 ? t.points(r, 1) - t.points(n * n + r, 1)
+                                          : std::min(worst, t.points(r, 1) - t.points(n * n + r, 1));
+    return worst;
+  };
+  const ShellThickening gap = thicken_thin_shells(p, q, o);
+  EXPECT_LT(worst_crossing(gap), 0.f) << "without `crossed` the dipped points stay behind the other side";
+  o.crossed = 0.002;
+  const ShellThickening t = thicken_thin_shells(p, q, o);
+  EXPECT_GT(worst_crossing(t), 0.004f) << "the dipped points are back in front, most of the target apart";
+  for (int r : patch) EXPECT_GT(t.offset[r], 0.003f) << r;
+  // A real gap (two surfaces facing each other 2 mm apart, nearer than `crossed`) stays open.
+  two_sided_sheet(n, 0.002f, &p, &q);
+  MatX3f facing = -q;
+  EXPECT_EQ(thicken_thin_shells(p, facing, o).thin_points, 0);
+}
+
+TEST(ShellThickening, DetectionDepthAndTargetAreApart) {
+  // detect 5 mm, target 10 mm: a 2 mm sheet is pushed to 10 mm, a 7 mm slab (a finger) is left.
+  MatX3f p, q;
+  ShellThickeningOptions o;
+  o.target = 0.01;
+  o.detect = 0.005;
+  o.lateral = 0.006;
+  two_sided_sheet(20, 0.002f, &p, &q);
+  const ShellThickening sheet = thicken_thin_shells(p, q, o);
+  EXPECT_EQ(sheet.thin_points, 2 * 20 * 20);
+  EXPECT_NEAR(sheet.points(0, 1) - sheet.points(400, 1), 0.01, 1e-6);
+  two_sided_sheet(20, 0.007f, &p, &q);
+  EXPECT_EQ(thicken_thin_shells(p, q, o).thin_points, 0);
+  o.detect = 0.011;  // above the target
+  EXPECT_THROW(thicken_thin_shells(p, q, o), Error);
+}
+
 }  // namespace
 }  // namespace spa::mesh
