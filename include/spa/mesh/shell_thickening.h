@@ -6,7 +6,10 @@
 // same displacement, interpolated from the nearby points whose normals agree with the vertex's.
 // The topology of the thick sheet (one closed, manifold piece) is kept, the geometry returns to
 // the points. A sheet is detected by opposed normals *behind* a point (inside the material); two
-// surfaces facing each other across a gap (fingers, thighs) are in front and are left alone.
+// surfaces facing each other across a gap (fingers, thighs) are in front and are left alone,
+// except that opposed points nearer in front than `crossed` are the sheet's own other side pushed
+// through it (a posed avatar's skirt): they do not hold the point back, and it takes its side's
+// averaged push. Sheets are found below `detect` and pushed to `target`, which may be thicker.
 // Shapes: N points, V vertices.
 #pragma once
 #include <cstdint>
