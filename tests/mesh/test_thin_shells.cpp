@@ -3,6 +3,8 @@
 // meshed exactly as before.
 #include <gtest/gtest.h>
 
+#include <limits>
+
 #include "spa/core/error.h"
 #include "spa/geometry/surface_distance.h"
 #include "spa/synth/analytic_shapes.h"
@@ -84,17 +86,25 @@ TEST(ThinShells, SolidShapesAndGapsAreLeftAlone) {
   EXPECT_TRUE(a.vertices.isApprox(b.vertices));
 }
 
-TEST(ShellThickening, TwoSidesOfASheetMoveApartAndBack) {
-  // Two planes of points 2 mm apart, normals pointing away from each other (a sheet).
-  const int n = 40;
-  MatX3f p(2 * n * n, 3), q(2 * n * n, 3);
+// Two planes of n x n points `gap` apart (5 mm grid), normals pointing away from each other;
+// rows [0, n^2) are the +y side.
+void two_sided_sheet(int n, float gap, MatX3f* p, MatX3f* q) {
+  p->resize(2 * n * n, 3);
+  q->resize(2 * n * n, 3);
   for (int i = 0; i < n; ++i)
     for (int j = 0; j < n; ++j)
       for (int s = 0; s < 2; ++s) {
         const int r = s * n * n + i * n + j;
-        p.row(r) << 0.005f * i, s ? -0.001f : 0.001f, 0.005f * j;
-        q.row(r) << 0, s ? -1.f : 1.f, 0;
+        p->row(r) << 0.005f * i, (s ? -0.5f : 0.5f) * gap, 0.005f * j;
+        q->row(r) << 0, s ? -1.f : 1.f, 0;
       }
+}
+
+TEST(ShellThickening, TwoSidesOfASheetMoveApartAndBack) {
+  // Two planes of points 2 mm apart, normals pointing away from each other (a sheet).
+  const int n = 40;
+  MatX3f p, q;
+  two_sided_sheet(n, 0.002f, &p, &q);
   ShellThickeningOptions o;
   o.target = 0.01;
   o.lateral = 0.006;
@@ -114,20 +124,6 @@ TEST(ShellThickening, TwoSidesOfASheetMoveApartAndBack) {
   MatX3f gap_normals = -q;
   EXPECT_EQ(thicken_thin_shells(p, gap_normals, o).thin_points, 0);
   EXPECT_THROW(thicken_thin_shells(p, q, ShellThickeningOptions{}), Error);
-}
-
-// Two planes of n x n points `gap` apart (5 mm grid), normals pointing away from each other;
-// rows [0, n^2) are the +y side.
-void two_sided_sheet(int n, float gap, MatX3f* p, MatX3f* q) {
-  p->resize(2 * n * n, 3);
-  q->resize(2 * n * n, 3);
-  for (int i = 0; i < n; ++i)
-    for (int j = 0; j < n; ++j)
-      for (int s = 0; s < 2; ++s) {
-        const int r = s * n * n + i * n + j;
-        p->row(r) << 0.005f * i, (s ? -0.5f : 0.5f) * gap, 0.005f * j;
-        q->row(r) << 0, s ? -1.f : 1.f, 0;
-      }
 }
 
 TEST(ShellThickening, CrossedSidesAreUncrossedNotTakenForAGap) {
@@ -150,9 +146,9 @@ TEST(ShellThickening, CrossedSidesAreUncrossedNotTakenForAGap) {
   o.lateral = 0.006;
   o.smoothing = 0.01;
   const auto worst_crossing = [&](const ShellThickening& t) {
-    float worst = -1;  // how far the dipped points lie in front of the -y side below them (> 0: uncrossed)
-    for (int r : patch) worst = worst < 0 ? t.points(r, 1) - t.points(n * n + r, 1)
-                                          : std::min(worst, t.points(r, 1) - t.points(n * n + r, 1));
+    // The least that a dipped point lies in front of the -y point below it (> 0: uncrossed).
+    float worst = std::numeric_limits<float>::infinity();
+    for (int r : patch) worst = std::min(worst, t.points(r, 1) - t.points(n * n + r, 1));
     return worst;
   };
   const ShellThickening gap = thicken_thin_shells(p, q, o);
