@@ -208,8 +208,9 @@ mesh::MesherOptions parse_variant(const std::string& text) {
     else if (key == "shell") o.shell_voxels = x;
     else if (key == "target") o.shell_target_voxels = x;
     else if (key == "crossed") o.shell_crossed_voxels = x;
+    else if (key == "trim") o.trim_voxels = x;
     else SPA_THROW("bench mesh --ours '{}': unknown key '{}'; valid: res, voxel_mm, sigma, project, density, shell, "
-                   "target, crossed", text, key);
+                   "target, crossed, trim", text, key);
     start = end + 1;
   }
   return o;
@@ -238,7 +239,7 @@ int bench_mesh(const Args& args) {
   app.add_option("--sigma", sigmas, "also run ours with these Gaussian widths (voxels)");
   app.add_option("--ours", variants,
                  "also run ours with these settings combined, e.g. 'res=384,sigma=0.5,project=0' (keys: res, "
-                 "voxel_mm, sigma, project, density, shell, target, crossed)");
+                 "voxel_mm, sigma, project, density, shell, target, crossed, trim)");
   app.add_flag("--no-open3d", skip_open3d, "skip Open3D (design sweeps); ratios are then against the last row");
   app.add_option("--depths", depths, "Open3D octree depths to run, e.g. 9,10,11")->delimiter(',')->capture_default_str();
   app.add_flag("--thin", thin, "also: a 3 mm sheet and a 3 mm fluted skirt (exact meshes) at whole-body voxels");

@@ -21,7 +21,8 @@ int verb_animate(const Args& args) {
   fs::path avatar_dir, motion, out, model_path;
   std::string mesher = "spectral", frames, format = "ply", export_format, topology = "remesh";
   int depth = 9, resolution = 0, keyframes = 1;
-  bool points = false, render = false;
+  bool points = false, render = false, keep_strays = false;
+  double trim = 0;
   CommonOptions common;
   DistOptions dist_options;
   app.add_option("--avatar", avatar_dir, "Avatar folder (spa train or spa compose output)")->required();
@@ -31,6 +32,12 @@ int verb_animate(const Args& args) {
   app.add_option("--mesher", mesher, "Mesher: spectral (ours) or open3d (screened Poisson)")->capture_default_str();
   app.add_option("--depth", depth, "open3d: octree depth")->capture_default_str();
   app.add_option("--resolution", resolution, "spectral: grid cells along the longest side (0 = auto)");
+  app.add_option("--trim", trim,
+                 "spectral: drop faces farther than this many voxels from every point (opens the caps the "
+                 "solve puts over the scans' holes; 0 = closed)")
+      ->capture_default_str();
+  app.add_flag("--keep-strays", keep_strays,
+               "keep the small pieces only garment points support (dropped by default: mesh/stray_pieces.h)");
   app.add_option("--frames", frames, "Frame range A:B (B exclusive)");
   app.add_option("--format", format, "Mesh format: ply or obj")->capture_default_str();
   app.add_flag("--points", points, "Also write the posed points with labels (PLY)");
@@ -90,6 +97,8 @@ int verb_animate(const Args& args) {
   opts.mesher.name = mesher;
   opts.mesher.depth = depth;
   opts.mesher.resolution = resolution;
+  opts.mesher.trim_voxels = trim;
+  opts.drop_stray_garment = !keep_strays;
   opts.mesher.verbose = common.verbose;
   opts.format = format;
   opts.write_points = points;

@@ -14,11 +14,12 @@ int verb_eval(const Args& args) {
   CLI::App app{"Evaluate an avatar against a subject's scans: CD, CD-MAX, NC, volumetric IoU and bounding-box IoU for "
                "All / Hands / Face, with the posed SMPL-X body and the meshed scan points as reference rows.",
                "spa eval"};
-  fs::path avatar_dir, subject_dir, out, model_path;
+  fs::path avatar_dir, subject_dir, out, model_path, mesh_dir;
   std::string split = "test", frames, mesher = "spectral";
   int samples = 10000, iou_grid = 128, depth = 9;
   uint64_t seed = 0;
-  bool no_baselines = false;
+  bool no_baselines = false, keep_strays = false;
+  double trim = 0;
   CommonOptions common;
   DistOptions dist_options;
   app.add_option("--avatar", avatar_dir, "Avatar folder")->required();
@@ -29,9 +30,16 @@ int verb_eval(const Args& args) {
   app.add_option("--frames", frames, "Frame range A:B within the split");
   app.add_option("--mesher", mesher, "spectral or open3d")->capture_default_str();
   app.add_option("--depth", depth, "open3d: octree depth")->capture_default_str();
+  app.add_option("--trim", trim,
+                 "spectral: drop faces farther than this many voxels from every point, for the avatar and the "
+                 "scan points alike (0 = closed)")
+      ->capture_default_str();
+  app.add_flag("--keep-strays", keep_strays, "keep the small pieces only garment points support");
   app.add_option("--samples", samples, "Surface samples per mesh")->capture_default_str();
   app.add_option("--iou-grid", iou_grid, "Cells per axis of the volumetric IoU grid")->capture_default_str();
   app.add_option("--seed", seed, "Sampling seed")->capture_default_str();
+  app.add_option("--meshes", mesh_dir,
+                 "Also write each frame's avatar and scan-points meshes here (<take>_<frame>.<method>.ply)");
   app.add_flag("--no-baselines", no_baselines, "Skip the SMPL-X and scan-points reference rows");
   add_dist_options(app, dist_options);
   add_common_options(app, common);
@@ -49,10 +57,14 @@ int verb_eval(const Args& args) {
   opts.range = pipeline::FrameRange::parse(frames);
   opts.mesher.name = mesher;
   opts.mesher.depth = depth;
+  opts.mesher.trim_voxels = trim;
+  opts.drop_stray_garment = !keep_strays;
   opts.metrics.samples = samples;
   opts.metrics.iou_grid = iou_grid;
   opts.metrics.seed = seed;
   opts.baselines = !no_baselines;
+  opts.mesh_dir = mesh_dir;
+  if (!mesh_dir.empty()) fs::create_directories(mesh_dir);
   if (group) opts.shard = group->rank(), opts.shards = group->size();
   auto report = pipeline::evaluate_avatar(avatar, model, subject, opts);
   if (group && group->size() > 1) {

@@ -2,6 +2,8 @@
 target_sources(spa_core PRIVATE
   marching_cubes.cpp
   mesh_checks.cpp
+  face_subset.cpp
+  stray_pieces.cpp
   mesher.cpp
   spectral_poisson.cpp
   point_projection.cpp

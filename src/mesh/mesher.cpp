@@ -11,6 +11,7 @@
 #include "spa/core/log.h"
 #include "spa/core/stopwatch.h"
 #include "spa/geometry/knn.h"
+#include "spa/mesh/face_subset.h"
 #include "spa/mesh/marching_cubes.h"
 #include "spa/mesh/open3d_plugin.h"
 #include "spa/mesh/point_projection.h"
@@ -148,6 +149,26 @@ int drop_far_components(const MatX3f& points, const MatX3f& normals, double cell
   return removed;
 }
 
+// Drops the faces whose centre lies farther than `distance` from every point, then the vertices
+// no face uses; returns the number of faces dropped. Where the points have a hole (a scan's
+// unseen inside of a skirt), the solve spans it with a cap the points never asked for.
+int64_t trim_far_faces(const MatX3f& points, double distance, Mesh* m) {
+  const int64_t F = m->num_faces();
+  if (F == 0) return 0;
+  const geometry::KdTree tree(points);
+  const float r2 = static_cast<float>(distance * distance);
+  std::vector<uint8_t> keep(static_cast<size_t>(F), 1);
+  at::parallel_for(0, F, 4096, [&](int64_t begin, int64_t end) {
+    for (int64_t f = begin; f < end; ++f) {
+      const Eigen::RowVector3f c =
+          (m->vertices.row(m->faces(f, 0)) + m->vertices.row(m->faces(f, 1)) + m->vertices.row(m->faces(f, 2))) / 3.0f;
+      float d2 = 0;
+      keep[static_cast<size_t>(f)] = tree.nearest(c.data(), &d2) >= 0 && d2 <= r2;
+    }
+  });
+  return keep_faces(keep, m);
+}
+
 Mesh spectral(const MatX3f& points, const MatX3f& normals, const MesherOptions& o, MesherStats* st) {
   SPA_CHECK(o.project_to_points >= -1 && o.project_to_points <= 1,
             "reconstruct_surface: project_to_points {} must be -1 (auto), 0 or 1", o.project_to_points);
@@ -156,6 +177,7 @@ Mesh spectral(const MatX3f& points, const MatX3f& normals, const MesherOptions& 
             o.shell_target_voxels);
   SPA_CHECK(o.shell_crossed_voxels >= 0, "reconstruct_surface: shell_crossed_voxels {} must be >= 0",
             o.shell_crossed_voxels);
+  SPA_CHECK(o.trim_voxels >= 0, "reconstruct_surface: trim_voxels {} must be >= 0", o.trim_voxels);
   SpectralOptions so;
   so.voxel_size = o.voxel_size;
   so.resolution = o.resolution;
@@ -217,6 +239,11 @@ Mesh spectral(const MatX3f& points, const MatX3f& normals, const MesherOptions& 
     project_to_points(points, normals, po, &m);
     st->projected = true;
     st->stage_seconds["projection"] = now_s() - t;
+  }
+  if (o.trim_voxels > 0 && m.num_faces() > 0) {
+    t = now_s();
+    st->trimmed_faces = trim_far_faces(points, o.trim_voxels * std::max(field.spacing, field.view.h), &m);
+    st->stage_seconds["trim"] = now_s() - t;
   }
   if (o.verbose)
     log::info("spectral mesher: grid {}x{}x{}, voxel {:.2f} mm, sigma {:.2f} voxels, spacing {:.2f} mm, {} far "

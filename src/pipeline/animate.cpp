@@ -1,5 +1,6 @@
 #include "spa/pipeline/animate.h"
 
+#include <algorithm>
 #include <chrono>
 #include <future>
 
@@ -12,6 +13,7 @@
 #include "spa/io/image_io.h"
 #include "spa/io/mesh_io.h"
 #include "spa/io/ply.h"
+#include "spa/mesh/stray_pieces.h"
 #include "spa/pipeline/fixed_topology.h"
 #include "spa/render/renderer.h"
 
@@ -93,7 +95,15 @@ Mesh animate_frame(const CompositeAvatar& avatar, const body::SmplxModel& model,
     mesh = fixed_topology_frame(*options.fixed, posed.points);  // colours are the rest mesh's
     st["mesh"] += since(t);
   } else {
-    mesh = mesh::reconstruct_surface(posed.points, posed.normals, options.mesher);
+    mesh::MesherStats mesher_stats;
+    mesh = mesh::reconstruct_surface(posed.points, posed.normals, options.mesher, &mesher_stats);
+    const bool has_garment = std::find(posed.garment.begin(), posed.garment.end(), 1) != posed.garment.end();
+    if (options.drop_stray_garment && has_garment && mesher_stats.voxel_size > 0) {
+      mesh::StrayPieceOptions so;
+      so.radius = 1.5 * mesher_stats.voxel_size;
+      so.max_fraction = options.mesher.min_component_fraction;
+      mesh::drop_stray_pieces(posed.points, posed.garment, so, &mesh);
+    }
     st["mesh"] += since(t);
     t = Clock::now();
     mesh.colors = aggregate_vertex_colors(mesh.vertices, posed.points, posed.colors, options.color_neighbours);

@@ -132,7 +132,7 @@ void compose_avatars(const fs::path& base_dir, const fs::path& donor_dir, const 
 PosedComposite pose_composite(const CompositeAvatar& avatar, const body::SmplxModel& model,
                               const body::SmplxParams& params) {
   torch::NoGradGuard no_grad;
-  std::vector<torch::Tensor> pts, nrm, col, lab;
+  std::vector<torch::Tensor> pts, nrm, col, lab, gar;
   for (const auto& c : avatar.components) {
     if (c.indices.numel() == 0) continue;
     avatar::PoseOptions po;
@@ -142,6 +142,7 @@ PosedComposite pose_composite(const CompositeAvatar& avatar, const body::SmplxMo
     pts.push_back(posed.points[0].index_select(0, idx));
     nrm.push_back(posed.normals[0].index_select(0, idx));
     lab.push_back(posed.labels.index_select(0, idx));
+    gar.push_back(c.geometry->face_ids.index_select(0, c.indices.to(c.geometry->face_ids.device())).lt(0).cpu());
     if (po.decode_colors) {
       col.push_back(posed.colors.index_select(0, idx));
     } else {
@@ -156,6 +157,8 @@ PosedComposite pose_composite(const CompositeAvatar& avatar, const body::SmplxMo
   out.colors = to_matx3f(torch::cat(col).clamp(0, 1));
   const auto l = torch::cat(lab).to(torch::kCPU, torch::kInt32).contiguous();
   out.labels = Eigen::Map<const VecXi>(l.data_ptr<int32_t>(), l.numel());
+  const auto g = torch::cat(gar).to(torch::kUInt8).contiguous();
+  out.garment.assign(g.data_ptr<uint8_t>(), g.data_ptr<uint8_t>() + g.numel());
   return out;
 }
 

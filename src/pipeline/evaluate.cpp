@@ -13,6 +13,7 @@
 #include "spa/core/stopwatch.h"
 #include "spa/core/torch_eigen.h"
 #include "spa/geometry/surface_sampling.h"
+#include "spa/io/mesh_io.h"
 #include "spa/mesh/mesh_checks.h"
 
 namespace spa::pipeline {
@@ -58,6 +59,7 @@ EvalReport evaluate_avatar(const CompositeAvatar& avatar, const body::SmplxModel
   const auto face = membership(model.num_vertices(), model.face_vertex_ids());
   AnimateOptions ao;
   ao.mesher = options.mesher;
+  ao.drop_stray_garment = options.drop_stray_garment;
   const torch::Tensor train_poses = training_poses(subject, model);
   Progress progress("eval", end - begin);
   for (int64_t i = begin; i < end; ++i) {
@@ -92,6 +94,10 @@ EvalReport evaluate_avatar(const CompositeAvatar& avatar, const body::SmplxModel
       Mesh scan_mesh = mesh::reconstruct_surface(samples.points, samples.normals, options.mesher);
       methods.push_back({"scan-points", {std::move(scan_mesh), since(t)}});
     }
+    if (!options.mesh_dir.empty())
+      for (const auto& [method, mesh_time] : methods)
+        if (method != "smplx")
+          io::write_mesh(options.mesh_dir / fmt::format("{}_{}.{}.ply", ref.take, ref.frame_id, method), mesh_time.first);
     const eval::SampleMask hand_mask = eval::nearest_vertex_mask(body_mesh.vertices, hands);
     const eval::SampleMask face_mask = eval::nearest_vertex_mask(body_mesh.vertices, face);
     for (const auto& [method, mesh_time] : methods) {

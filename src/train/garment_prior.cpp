@@ -14,6 +14,7 @@
 #include "spa/geometry/knn.h"
 #include "spa/geometry/open_boundary.h"
 #include "spa/geometry/surface_sampling.h"
+#include "spa/mesh/mesh_checks.h"
 
 namespace spa::train {
 namespace {
@@ -225,7 +226,7 @@ void set_garment_weights(GarmentPrior& g, const torch::Tensor& weights) {
 }
 
 std::vector<uint8_t> hidden_body_faces(const Mesh& scan, const MatX3f& body_vertices, const MatX3i& body_faces,
-                                       double distance) {
+                                       double distance, double min_visible_area) {
   SPA_CHECK(distance > 0, "hidden body faces: distance {} must be > 0", distance);
   validate_mesh(scan, "hidden body faces: template scan");
   std::vector<uint8_t> hidden(static_cast<size_t>(body_faces.rows()), 0);
@@ -233,6 +234,20 @@ std::vector<uint8_t> hidden_body_faces(const Mesh& scan, const MatX3f& body_vert
   const geometry::ClosestPointQuery query(scan.vertices, scan.faces);
   const VecXf d = distances_to(query, face_centroids(body_vertices, body_faces));
   for (int64_t f = 0; f < body_faces.rows(); ++f) hidden[static_cast<size_t>(f)] = d[f] > distance;
+  if (min_visible_area <= 0) return hidden;
+  // Visible islands: components of the visible faces alone, by area.
+  std::vector<int64_t> visible;
+  for (int64_t f = 0; f < body_faces.rows(); ++f)
+    if (!hidden[static_cast<size_t>(f)]) visible.push_back(f);
+  MatX3i vf(static_cast<int64_t>(visible.size()), 3);
+  for (size_t i = 0; i < visible.size(); ++i) vf.row(static_cast<int64_t>(i)) = body_faces.row(visible[i]);
+  const std::vector<int> island = mesh::face_components(vf, body_vertices.rows());
+  if (island.empty()) return hidden;
+  const VecXf areas = face_areas(body_vertices, vf);
+  std::vector<double> island_area(static_cast<size_t>(*std::max_element(island.begin(), island.end()) + 1), 0.0);
+  for (size_t i = 0; i < island.size(); ++i) island_area[static_cast<size_t>(island[i])] += areas[static_cast<int64_t>(i)];
+  for (size_t i = 0; i < island.size(); ++i)
+    if (island_area[static_cast<size_t>(island[i])] < min_visible_area) hidden[static_cast<size_t>(visible[i])] = 1;
   return hidden;
 }
 

@@ -151,6 +151,10 @@ TrainOptions TrainOptions::preset_options(const std::string& name) {
     // 2.16 -> 1.70 and 1.01 -> 0.85 mm, NC 0.9702 -> 0.9737 and 0.9851 -> 0.9860 (BENCHMARKS
     // "EMD pairs across the body").
     o.loss.emd_max_distance = 0.05;
+    // Garment points where the template scan is more than garment_distance from the body (issue
+    // #21): a skirt gets points of its own; a tight subject has no such surface (0.0 m^2 on both
+    // tight test subjects) and trains exactly as without. BENCHMARKS "Garment points".
+    o.garment_density = 1;
   } else if (name == "demo") {
     o.points = 4096;
     o.batch = 2;
@@ -167,6 +171,7 @@ TrainOptions TrainOptions::preset_options(const std::string& name) {
     // and 4.79 -> 1.63 on the minimal subject, whole body better on both (BENCHMARKS "Hands:
     // part-aware point budget"). The cpu preset adds the rest of the bare-hand recipe.
     o.hand_density = 4;
+    o.garment_density = 1;  // as in cpu
   } else if (name == "tiny") {
     // Seconds, for tests: small networks, few points, few steps.
     o.points = 512;

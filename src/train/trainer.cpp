@@ -774,7 +774,8 @@ void Trainer::begin_stage(int stage) {
     if (garment_.size() > 0 && o_.garment_hide_distance > 0) {
       const MatX3i faces = to_matx3i(model_.faces());
       const MatX3f body = to_matx3f(smplx_template_);
-      const std::vector<uint8_t> hidden = hidden_body_faces(template_scan_, body, faces, o_.garment_hide_distance);
+      const std::vector<uint8_t> hidden =
+          hidden_body_faces(template_scan_, body, faces, o_.garment_hide_distance, o_.garment_min_area);
       if (so.face_weights.empty()) so.face_weights.assign(hidden.size(), 1.0f);
       const VecXf areas = face_areas(body, faces);
       double hidden_area = 0, area = 0;

@@ -6,6 +6,7 @@
 
 #include "spa/core/error.h"
 #include "spa/geometry/inside_outside.h"
+#include "spa/geometry/knn.h"
 #include "spa/synth/analytic_shapes.h"
 #include "spa/mesh/mesh_checks.h"
 #include "spa/mesh/mesher.h"
@@ -188,6 +189,49 @@ TEST(SpectralPoisson, FftFriendlySizes) {
   EXPECT_EQ(fft_friendly_size(97), 98);
   EXPECT_EQ(fft_friendly_size(121), 126);
   EXPECT_EQ(fft_friendly_size(128), 128);
+}
+
+// A sphere's points with a cap cut away: the solve closes the hole with a surface no point asked
+// for; trim_voxels removes it and leaves the rim open, the rest as it was.
+TEST(SpectralMesher, TrimOpensTheCapOverAHole) {
+  const AnalyticShape shape = make_analytic_shape("sphere");
+  const Sample all = sample_shape(shape, 20000);
+  const float top = all.points.col(2).maxCoeff();
+  std::vector<int64_t> kept;
+  for (int64_t i = 0; i < all.points.rows(); ++i)
+    if (all.points(i, 2) < top - 0.3f * top) kept.push_back(i);
+  MatX3f p(static_cast<int64_t>(kept.size()), 3), n(static_cast<int64_t>(kept.size()), 3);
+  for (size_t i = 0; i < kept.size(); ++i) p.row(i) = all.points.row(kept[i]), n.row(i) = all.normals.row(kept[i]);
+  // Vertices farther than d from every point.
+  const geometry::KdTree tree(p);
+  auto far_vertices = [&](const Mesh& m, float d) {
+    int64_t count = 0;
+    for (int64_t v = 0; v < m.num_vertices(); ++v) {
+      float d2 = 0;
+      tree.nearest(m.vertices.row(v).data(), &d2);
+      count += d2 > d * d;
+    }
+    return count;
+  };
+  MesherStats st;
+  const Mesh untrimmed = reconstruct_surface(p, n, {}, &st);
+  // The cap bulges up to the grid's top face, which cuts a few edges open (30 here).
+  const TopologyReport before = check_topology(untrimmed);
+  const float cap = static_cast<float>(6 * st.voxel_size);
+  EXPECT_GT(far_vertices(untrimmed, cap), 20) << "no cap over the hole to trim";
+  MesherOptions o;
+  o.trim_voxels = 3;
+  const Mesh trimmed = reconstruct_surface(p, n, o, &st);
+  const TopologyReport r = check_topology(trimmed);
+  EXPECT_GT(r.boundary_edges, before.boundary_edges + 100) << r.summary() << " (untrimmed: " << before.summary() << ")";
+  EXPECT_EQ(r.nonmanifold_edges, 0) << r.summary();
+  EXPECT_EQ(r.components, 1) << r.summary();
+  EXPECT_GT(st.trimmed_faces, 0);
+  EXPECT_EQ(far_vertices(trimmed, cap), 0) << "the cap is still there";
+  EXPECT_EQ(trimmed.normals.rows(), trimmed.num_vertices());
+  EXPECT_GT(trimmed.num_faces(), untrimmed.num_faces() * 3 / 5) << "trimmed more than the cap";
+  o.trim_voxels = -1;
+  EXPECT_THROW(reconstruct_surface(p, n, o), spa::Error);
 }
 
 TEST(Open3dMesher, SphereWithDensityAndTrimming) {

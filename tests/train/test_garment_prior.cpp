@@ -165,6 +165,29 @@ TEST(GarmentPrior, BodyFacesFarFromTheScanAreHidden) {
     }
   }
   EXPECT_GT(right, 100);
+  // A scrap of scan touching the hidden half's top (a thigh that grazes the skirt) makes an
+  // island of visible faces there; min_visible_area hides it again, not the big left half.
+  Mesh scrap = synth::make_thin_sheet(0.02, 0.02, 0.004, 0.01);
+  scrap.vertices.col(0).array() += 0.12f;
+  scrap.vertices.col(1).array() += 0.052f;
+  const Mesh grazed = concat({left, sheet, scrap});
+  auto island_faces = [&](const std::vector<uint8_t>& h) {
+    int64_t n = 0;
+    for (int64_t f = 0; f < body.num_faces(); ++f) {
+      float cx = 0;
+      for (int k = 0; k < 3; ++k) cx += body.vertices(body.faces(f, k), 0) / 3;
+      n += cx > 0.06f && !h[f];
+    }
+    return n;
+  };
+  EXPECT_GT(island_faces(hidden_body_faces(grazed, body.vertices, body.faces, 0.03)), 0) << "no island to hide";
+  const std::vector<uint8_t> no_islands = hidden_body_faces(grazed, body.vertices, body.faces, 0.03, 0.01);
+  EXPECT_EQ(island_faces(no_islands), 0);
+  for (int64_t f = 0; f < body.num_faces(); ++f) {
+    float cx = 0;
+    for (int k = 0; k < 3; ++k) cx += body.vertices(body.faces(f, k), 0) / 3;
+    if (cx < 0) ASSERT_EQ(no_islands[f], 0) << "face " << f << " of the big visible half was hidden";
+  }
   for (uint8_t h : hidden_body_faces(scan, body.vertices, body.faces, 0.2)) ASSERT_EQ(h, 0) << "nothing is 20 cm away";
   EXPECT_THROW(hidden_body_faces(scan, body.vertices, body.faces, 0.0), Error);
 }
@@ -250,6 +273,32 @@ TEST(GarmentPoints, TinyRunOnASkirtKeepsTheSkirtCovered) {
             << " mm without\n";
   EXPECT_LT(cov_with, 0.5 * cov_without);  // measured 11.0 vs 67.6 mm (fitted; 10.8 with the coupled harmonic weights)
   EXPECT_LT(cov_with, 20.0);
+}
+
+// The cpu and demo presets have garment points on: a tight subject (no scan surface beyond
+// garment_distance) must get none and train exactly as without them.
+TEST(GarmentPoints, ATightSubjectGetsNoneAndTrainsAsWithout) {
+  static TinyWorld w("tight_world", "clothed");
+  auto run = [&](double density, const char* name) {
+    TrainRequest r;
+    r.subject = w.subject;
+    r.out = w.dir / name;
+    r.model_path = w.model_path;
+    TrainOptions o = TrainOptions::preset_options("tiny");
+    o.stage0_steps = 20;
+    o.geometry_steps = 10;
+    o.semantic_steps = 5;
+    o.ae_steps = 5;
+    o.appearance_steps = 5;
+    o.garment_density = density;
+    return train_avatar(w.model, r, o);
+  };
+  const TrainResult with = run(1.0, "with"), without = run(0.0, "without");
+  ASSERT_TRUE(with.completed && without.completed);
+  EXPECT_EQ((with.avatar.face_ids < 0).sum().item<int64_t>(), 0);
+  ASSERT_EQ(with.avatar.num_points(), without.avatar.num_points());
+  EXPECT_TRUE(torch::equal(with.avatar.points, without.avatar.points));
+  EXPECT_TRUE(torch::equal(with.avatar.features, without.avatar.features));
 }
 
 }  // namespace

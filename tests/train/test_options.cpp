@@ -58,7 +58,11 @@ TEST(TrainOptions, PresetsResolveAndUnknownKeysAreErrors) {
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("loss.emd_max_distance is -0.05"), std::string::npos) << e.what();
   }
-  EXPECT_EQ(TrainOptions::preset_options("cpu").garment_density, 0.0);  // off: the paper's avatar
+  // Garment points in cpu and demo (none appear on a tight subject); paper and tiny without.
+  EXPECT_EQ(TrainOptions::preset_options("cpu").garment_density, 1.0);
+  EXPECT_EQ(TrainOptions::preset_options("demo").garment_density, 1.0);
+  EXPECT_EQ(TrainOptions::preset_options("paper").garment_density, 0.0);  // the paper's avatar
+  EXPECT_EQ(TrainOptions::preset_options("tiny").garment_density, 0.0);
   // A config patches the preset's solver settings rather than replacing them.
   const auto msn = TrainOptions::resolve("cpu", Json{{"emd", {{"method", "msn"}}}}, "test");
   EXPECT_EQ(msn.emd.at("method"), "msn");

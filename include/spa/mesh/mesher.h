@@ -40,6 +40,8 @@ struct MesherOptions {
   double shell_target_voxels = 4;   // ... thickened to this many voxels (at least shell_voxels)
   double shell_crossed_voxels = 1;  // opposed points this many voxels in front of a sheet point are its other side
                                     // crossed over by noise, not a gap (ShellThickeningOptions::crossed)
+  double trim_voxels = 0;         // drop faces farther than this many voxels (or point spacings, the larger) from
+                                  // every point: the caps the solve closes holes with (0 = keep the surface closed)
 };
 
 struct MesherStats {
@@ -50,6 +52,7 @@ struct MesherStats {
   double voxel_size = 0;                         // spectral: metres
   int removed_components = 0;                    // spectral: far components dropped
   bool projected = false;                        // spectral: vertices were projected onto the points
+  int64_t trimmed_faces = 0;                     // spectral: faces dropped by trim_voxels
   int64_t thickened_points = 0;                  // spectral: points of thin sheets pushed apart
   double thinnest_sheet = 0;                     // spectral: thinnest sheet found, metres (0 = none)
 };

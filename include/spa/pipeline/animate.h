@@ -23,6 +23,9 @@ struct AnimateOptions {
   bool write_points = false;        // also write the posed points (with labels) as PLY
   bool render = false;              // a PNG per frame and a contact sheet
   int color_neighbours = 4;         // K of the inverse-distance colour aggregation (METHOD.md section 7)
+  // Drop the small mesh pieces that only garment points support (mesh/stray_pieces.h): a garment
+  // is one piece, so they are stray points, not cloth (spectral mesher only).
+  bool drop_stray_garment = true;
   bool verbose = false;             // per-stage timing breakdown
   // Set: each frame's mesh is this rest mesh moved (fixed_topology.h, what the baked glTF holds)
   // instead of a new surface meshed from the posed points.

@@ -60,6 +60,7 @@ struct PosedComposite {
   MatX3f points, normals;  // [N,3] world (translation added), unit normals
   MatX3f colors;           // [N,3] 0..1, decoded by each component's appearance decoder
   VecXi labels;            // [N] part ids
+  std::vector<uint8_t> garment;  // [N] 1: a garment point (seeded on the scan, face id -1)
 };
 PosedComposite pose_composite(const CompositeAvatar& avatar, const body::SmplxModel& model,
                               const body::SmplxParams& params /* B = 1 */);

@@ -22,6 +22,10 @@ struct EvalOptions {
   eval::MetricOptions metrics;
   bool baselines = true;       // also evaluate the SMPL-X body and the meshed scan points
   int64_t scan_points = 0;     // points sampled from the scan for the upper-bar row (0 = avatar's N)
+  // When set, each frame's avatar and scan-points meshes are written here as
+  // <take>_<frame>.<method>.ply, to look at what the figures measure (spa eval --meshes).
+  fs::path mesh_dir;
+  bool drop_stray_garment = true;  // AnimateOptions::drop_stray_garment for the avatar's meshes
   // Sharding over processes (spa eval --dist): the selected frames split into `shards`
   // contiguous blocks, this process evaluating block `shard`; concatenating the blocks' rows in
   // shard order gives the rows of one process (each frame's metrics depend on that frame only).

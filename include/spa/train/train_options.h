@@ -110,7 +110,8 @@ struct TrainOptions {
   // diffused outwards (std at least garment_sigma; see garment_skinning), weighted garment_lbs in
   // the LBS regulariser;
   // garment_surface weighs a term that keeps the garment's posed neighbours at their template
-  // distances (the sheet stays a surface). Far pieces under garment_min_area m^2 are ignored.
+  // distances (the sheet stays a surface). Far pieces under garment_min_area m^2 are ignored, and
+  // so are islands of visible body under it that small (hidden with the rest: hidden_body_faces).
   double garment_density = 0, garment_distance = 0.02, garment_sigma = 0.06, garment_min_area = 0.002;
   double garment_lbs = 1.0, garment_surface = 1.0;
   // "fitted" (the harmonic weights, coupled as below, then fitted point by point to the training
