@@ -324,9 +324,23 @@ TEST_F(Pipeline, EvalWritesAllOutputsAndBaselines) {
   for (double d : test_deg) EXPECT_GT(d, 0.5);
   ASSERT_EQ(run_cli({"eval", "--avatar", path("av_a").string(), "--subject", path("subj_a").string(), "--out",
                      path("eval_train").string(), "--split", "train", "--frames", "0:1", "--no-baselines", "--samples",
-                     "2000", "--iou-grid", "32", "--quiet"}),
+                     "2000", "--iou-grid", "32", "--meshes", path("eval_meshes").string(), "--quiet"}),
             0);
   for (double d : pose_degrees(path("eval_train") / "per_frame.csv")) EXPECT_NEAR(d, 0.0, 0.01);
+  // --meshes: the avatar mesh it measured, one per frame (no scan-points mesh without baselines).
+  std::vector<fs::path> written;
+  for (const auto& e : fs::directory_iterator(path("eval_meshes"))) written.push_back(e.path().filename());
+  ASSERT_EQ(written.size(), 1u);
+  EXPECT_EQ(written[0].string().substr(written[0].string().size() - 11), ".avatar.ply") << written[0];
+  EXPECT_GT(io::read_mesh(path("eval_meshes") / written[0]).num_faces(), 1000);
+  // --trim opens the surface where the points leave it; a negative value is a clear error.
+  ASSERT_EQ(run_cli({"eval", "--avatar", path("av_a").string(), "--subject", path("subj_a").string(), "--out",
+                     path("eval_trim").string(), "--split", "train", "--frames", "0:1", "--no-baselines", "--samples",
+                     "2000", "--iou-grid", "32", "--trim", "3", "--quiet"}),
+            0);
+  EXPECT_EQ(run_cli({"eval", "--avatar", path("av_a").string(), "--subject", path("subj_a").string(), "--out",
+                     path("eval_trim2").string(), "--frames", "0:1", "--no-baselines", "--trim", "-1", "--quiet"}),
+            1);
   // Avatar and subject from different body models: a clear error.
   const std::string other = path("other_model.npz").string();
   ASSERT_EQ(run_cli({"make-body-model", "--out", other, "--seed", "5", "--quiet"}), 0);
