@@ -218,17 +218,22 @@ double garment_coverage_mm(const TinyWorld& w, const avatar::Avatar& a) {
   return 1000 * sum / std::max<int64_t>(n, 1);
 }
 
+// Trains w's subject with o into w.dir / name.
+TrainResult train_in(const TinyWorld& w, const char* name, const TrainOptions& o) {
+  TrainRequest r;
+  r.subject = w.subject;
+  r.out = w.dir / name;
+  r.model_path = w.model_path;
+  return train_avatar(w.model, r, o);
+}
+
 TEST(GarmentPoints, TinyRunOnASkirtKeepsTheSkirtCovered) {
   static TinyWorld w("garment_world", "clothed-loose");
   auto run = [&](double density, const char* name) {
-    TrainRequest r;
-    r.subject = w.subject;
-    r.out = w.dir / name;
-    r.model_path = w.model_path;
     TrainOptions o = TrainOptions::preset_options("tiny");
     o.garment_density = density;
     o.garment_coupling = -1;  // fitted to the scans
-    return train_avatar(w.model, r, o);
+    return train_in(w, name, o);
   };
   const TrainResult with = run(1.0, "with"), without = run(0.0, "without");
   ASSERT_TRUE(with.completed && without.completed);
@@ -280,10 +285,6 @@ TEST(GarmentPoints, TinyRunOnASkirtKeepsTheSkirtCovered) {
 TEST(GarmentPoints, ATightSubjectGetsNoneAndTrainsAsWithout) {
   static TinyWorld w("tight_world", "clothed");
   auto run = [&](double density, const char* name) {
-    TrainRequest r;
-    r.subject = w.subject;
-    r.out = w.dir / name;
-    r.model_path = w.model_path;
     TrainOptions o = TrainOptions::preset_options("tiny");
     o.stage0_steps = 20;
     o.geometry_steps = 10;
@@ -291,7 +292,7 @@ TEST(GarmentPoints, ATightSubjectGetsNoneAndTrainsAsWithout) {
     o.ae_steps = 5;
     o.appearance_steps = 5;
     o.garment_density = density;
-    return train_avatar(w.model, r, o);
+    return train_in(w, name, o);
   };
   const TrainResult with = run(1.0, "with"), without = run(0.0, "without");
   ASSERT_TRUE(with.completed && without.completed);
