@@ -128,24 +128,9 @@ int drop_far_components(const MatX3f& points, const MatX3f& normals, double cell
       removed += !keep[v];
     }
   if (removed == 0) return 0;
-  std::vector<int> remap(V, -1);
-  int nv = 0;
-  for (int64_t v = 0; v < V; ++v)
-    if (keep[find(static_cast<int>(v))]) remap[v] = nv++;
-  MatX3f verts(nv, 3);
-  for (int64_t v = 0; v < V; ++v)
-    if (remap[v] >= 0) verts.row(remap[v]) = m->vertices.row(v);
-  int64_t nf = 0;
-  for (int64_t f = 0; f < F; ++f) nf += remap[m->faces(f, 0)] >= 0;
-  MatX3i faces(nf, 3);
-  nf = 0;
-  for (int64_t f = 0; f < F; ++f)
-    if (remap[m->faces(f, 0)] >= 0) {
-      for (int k = 0; k < 3; ++k) faces(nf, k) = remap[m->faces(f, k)];
-      ++nf;
-    }
-  m->vertices = std::move(verts);
-  m->faces = std::move(faces);
+  std::vector<uint8_t> keep_face(static_cast<size_t>(F));
+  for (int64_t f = 0; f < F; ++f) keep_face[static_cast<size_t>(f)] = keep[find(m->faces(f, 0))];
+  keep_faces(keep_face, m);
   return removed;
 }
 
