@@ -61,6 +61,33 @@ torch::Tensor labels_of(const MatXf& weights) {
   return torch::tensor(std::vector<int64_t>(parts.begin(), parts.end()), torch::kInt64);
 }
 
+// Faces sharing a vertex with a face in `mask`, plus the mask itself.
+std::vector<uint8_t> grow_by_one_ring(const MatX3i& faces, const std::vector<std::vector<int64_t>>& vertex_faces,
+                                      const std::vector<uint8_t>& mask) {
+  std::vector<uint8_t> grown = mask;
+  for (int64_t f = 0; f < faces.rows(); ++f)
+    if (mask[static_cast<size_t>(f)])
+      for (int k = 0; k < 3; ++k)
+        for (const int64_t g : vertex_faces[static_cast<size_t>(faces(f, k))]) grown[static_cast<size_t>(g)] = 1;
+  return grown;
+}
+
+// Morphological opening of the visible faces (erode `rings` face rings, then dilate as many):
+// visible strips and necks narrower than about 2 x rings faces, inside the hidden part, become
+// hidden. Wide visible regions come back whole after the dilation.
+void open_visible_faces(const MatX3i& faces, int64_t vertex_count, int rings, std::vector<uint8_t>* hidden) {
+  std::vector<std::vector<int64_t>> vertex_faces(static_cast<size_t>(vertex_count));
+  for (int64_t f = 0; f < faces.rows(); ++f)
+    for (int k = 0; k < 3; ++k) vertex_faces[static_cast<size_t>(faces(f, k))].push_back(f);
+  std::vector<uint8_t> near_hidden = *hidden;
+  for (int r = 0; r < rings; ++r) near_hidden = grow_by_one_ring(faces, vertex_faces, near_hidden);
+  std::vector<uint8_t> core(hidden->size());  // visible faces with no hidden face within `rings`
+  for (size_t f = 0; f < core.size(); ++f) core[f] = !near_hidden[f];
+  for (int r = 0; r < rings; ++r) core = grow_by_one_ring(faces, vertex_faces, core);
+  for (size_t f = 0; f < core.size(); ++f)
+    if (!core[f]) (*hidden)[f] = 1;
+}
+
 }  // namespace
 
 MatXf diffuse_skinning(const MatX3f& points, const VecXf& distance, const MatX3f& body_vertices,
@@ -235,6 +262,7 @@ std::vector<uint8_t> hidden_body_faces(const Mesh& scan, const MatX3f& body_vert
   const VecXf d = distances_to(query, face_centroids(body_vertices, body_faces));
   for (int64_t f = 0; f < body_faces.rows(); ++f) hidden[static_cast<size_t>(f)] = d[f] > distance;
   if (min_visible_area <= 0) return hidden;
+  open_visible_faces(body_faces, body_vertices.rows(), kHiddenOpeningRings, &hidden);
   // Visible islands: components of the visible faces alone, by area.
   std::vector<int64_t> visible;
   for (int64_t f = 0; f < body_faces.rows(); ++f)

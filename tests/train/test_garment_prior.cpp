@@ -192,6 +192,41 @@ TEST(GarmentPrior, BodyFacesFarFromTheScanAreHidden) {
   EXPECT_THROW(hidden_body_faces(scan, body.vertices, body.faces, 0.0), Error);
 }
 
+// A narrow strip of scan along the hidden half's top, joined to the visible half (a thigh that
+// grazes the skirt along a line): its visible faces are no island, so only the opening hides them.
+TEST(GarmentPrior, NarrowVisibleNecksInsideTheHiddenPartAreHidden) {
+  const Mesh body = synth::make_thin_sheet(0.3, 0.3, 0.1, 0.02);
+  auto centroid_x = [&](int64_t f) {
+    float cx = 0;
+    for (int k = 0; k < 3; ++k) cx += body.vertices(body.faces(f, k), 0) / 3;
+    return cx;
+  };
+  Mesh left = body;
+  std::vector<Eigen::RowVector3i> kept;
+  for (int64_t f = 0; f < body.num_faces(); ++f)
+    if (centroid_x(f) < 0) kept.push_back(body.faces.row(f));
+  left.faces.resize(static_cast<int64_t>(kept.size()), 3);
+  for (size_t f = 0; f < kept.size(); ++f) left.faces.row(static_cast<int64_t>(f)) = kept[f];
+  Mesh sheet = synth::make_thin_sheet(0.15, 0.3, 0.004, 0.02);
+  sheet.vertices.col(0).array() += 0.075f;
+  sheet.vertices.col(1).array() += 0.1f;
+  Mesh strip = synth::make_thin_sheet(0.14, 0.004, 0.004, 0.01);  // x in [-0.01, 0.13], 4 mm wide
+  strip.vertices.col(0).array() += 0.06f;
+  strip.vertices.col(1).array() += 0.052f;  // on the slab's top
+  const Mesh scan = concat({left, sheet, strip});
+  auto neck_faces = [&](const std::vector<uint8_t>& h) {
+    int64_t n = 0;
+    for (int64_t f = 0; f < body.num_faces(); ++f) n += centroid_x(f) > 0.06f && !h[f];
+    return n;
+  };
+  const std::vector<uint8_t> distance_only = hidden_body_faces(scan, body.vertices, body.faces, 0.015);
+  ASSERT_GT(neck_faces(distance_only), 0) << "the strip leaves no visible faces to hide";
+  const std::vector<uint8_t> cleaned = hidden_body_faces(scan, body.vertices, body.faces, 0.015, 1e-6);
+  EXPECT_EQ(neck_faces(cleaned), 0) << "the neck along the strip stays visible";
+  for (int64_t f = 0; f < body.num_faces(); ++f)
+    if (centroid_x(f) < -0.02f) ASSERT_EQ(cleaned[f], 0) << "face " << f << " of the wide visible half was hidden";
+}
+
 // Garment coverage: mean distance from the posed test scans' far-from-body samples to the
 // nearest posed avatar point.
 double garment_coverage_mm(const TinyWorld& w, const avatar::Avatar& a) {

@@ -88,11 +88,13 @@ void set_garment_weights(GarmentPrior& garment, const torch::Tensor& weights);
 // `distance` from the template scan, so the scan shows the garment, not them (thighs under a
 // skirt, the scalp under a bun; also the middle of soles a capture left open). Body points there
 // have no surface to match and, pulled onto the garment's inner wall, fill it with loose pieces.
-// Vertex-connected islands of visible faces under `min_visible_area` m^2 are hidden too (0 keeps
-// every island), meant for a few thigh faces within `distance` of a skirt. Separate body-model
-// components that small count as islands: on the synthetic model only the eyeballs (0.0017 m^2
-// each) are caught, which semantic sampling excludes anyway; the skirt subject's stray thigh
-// faces are connected to the visible leg and stay (docs/BENCHMARKS.md "Stray pieces").
+// With min_visible_area > 0 (0 keeps the distance rule alone) two clean-ups follow:
+// - an opening of the visible faces by kHiddenOpeningRings face rings hides visible strips and
+//   necks inside the hidden part: on the skirt subject, thigh faces 24-29 mm from the skirt
+//   whose points posed as 3-6 loose bits beside the leg (docs/BENCHMARKS.md "Stray pieces");
+// - vertex-connected islands of visible faces under min_visible_area m^2 are hidden (separate
+//   body-model components that small count: the synthetic model's eyeballs, 0.0017 m^2 each).
+constexpr int kHiddenOpeningRings = 2;
 std::vector<uint8_t> hidden_body_faces(const Mesh& scan, const MatX3f& body_vertices, const MatX3i& body_faces,
                                        double distance, double min_visible_area = 0);
 
