@@ -37,7 +37,7 @@ int verb_animate(const Args& args) {
                  "solve puts over the scans' holes; 0 = closed)")
       ->capture_default_str();
   app.add_flag("--keep-strays", keep_strays,
-               "keep the small pieces only garment points support (dropped by default: mesh/stray_pieces.h)");
+               "keep the small pieces apart from the surface that no hand point supports (dropped by default: mesh/stray_pieces.h)");
   app.add_option("--frames", frames, "Frame range A:B (B exclusive)");
   app.add_option("--format", format, "Mesh format: ply or obj")->capture_default_str();
   app.add_flag("--points", points, "Also write the posed points with labels (PLY)");
@@ -98,7 +98,7 @@ int verb_animate(const Args& args) {
   opts.mesher.depth = depth;
   opts.mesher.resolution = resolution;
   opts.mesher.trim_voxels = trim;
-  opts.drop_stray_garment = !keep_strays;
+  opts.drop_strays = !keep_strays;
   opts.mesher.verbose = common.verbose;
   opts.format = format;
   opts.write_points = points;

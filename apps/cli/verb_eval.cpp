@@ -34,7 +34,7 @@ int verb_eval(const Args& args) {
                  "spectral: drop faces farther than this many voxels from every point, for the avatar and the "
                  "scan points alike (0 = closed)")
       ->capture_default_str();
-  app.add_flag("--keep-strays", keep_strays, "keep the small pieces only garment points support");
+  app.add_flag("--keep-strays", keep_strays, "keep the small pieces apart from the surface that no hand point supports");
   app.add_option("--samples", samples, "Surface samples per mesh")->capture_default_str();
   app.add_option("--iou-grid", iou_grid, "Cells per axis of the volumetric IoU grid")->capture_default_str();
   app.add_option("--seed", seed, "Sampling seed")->capture_default_str();
@@ -58,7 +58,7 @@ int verb_eval(const Args& args) {
   opts.mesher.name = mesher;
   opts.mesher.depth = depth;
   opts.mesher.trim_voxels = trim;
-  opts.drop_stray_garment = !keep_strays;
+  opts.drop_strays = !keep_strays;
   opts.metrics.samples = samples;
   opts.metrics.iou_grid = iou_grid;
   opts.metrics.seed = seed;

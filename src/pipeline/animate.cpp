@@ -82,6 +82,19 @@ MatX3u8 aggregate_vertex_colors(const MatX3f& vertices, const MatX3f& points, co
   return out;
 }
 
+std::vector<uint8_t> stray_candidates(const PosedComposite& posed) {
+  constexpr int kLeftHand = 4, kRightHand = 5;  // body/parts.h part ids
+  const auto n = static_cast<size_t>(posed.points.rows());
+  SPA_CHECK(posed.garment.size() == n && static_cast<size_t>(posed.labels.size()) == n,
+            "stray candidates: {} points, {} garment flags, {} labels", n, posed.garment.size(), posed.labels.size());
+  std::vector<uint8_t> candidate(n);
+  for (size_t i = 0; i < n; ++i) {
+    const int part = posed.labels[static_cast<Eigen::Index>(i)];
+    candidate[i] = posed.garment[i] || (part != kLeftHand && part != kRightHand);
+  }
+  return candidate;
+}
+
 Mesh animate_frame(const CompositeAvatar& avatar, const body::SmplxModel& model, const body::SmplxParams& params,
                    const AnimateOptions& options, std::map<std::string, double>* stages, PosedComposite* posed_out) {
   std::map<std::string, double> local;
@@ -97,12 +110,11 @@ Mesh animate_frame(const CompositeAvatar& avatar, const body::SmplxModel& model,
   } else {
     mesh::MesherStats mesher_stats;
     mesh = mesh::reconstruct_surface(posed.points, posed.normals, options.mesher, &mesher_stats);
-    const bool has_garment = std::find(posed.garment.begin(), posed.garment.end(), 1) != posed.garment.end();
-    if (options.drop_stray_garment && has_garment && mesher_stats.voxel_size > 0) {
+    if (options.drop_strays && mesher_stats.voxel_size > 0) {
       mesh::StrayPieceOptions so;
       so.radius = 1.5 * mesher_stats.voxel_size;
       so.max_fraction = options.mesher.min_component_fraction;
-      mesh::drop_stray_pieces(posed.points, posed.garment, so, &mesh);
+      mesh::drop_stray_pieces(posed.points, stray_candidates(posed), so, &mesh);
     }
     st["mesh"] += since(t);
     t = Clock::now();

@@ -59,7 +59,7 @@ EvalReport evaluate_avatar(const CompositeAvatar& avatar, const body::SmplxModel
   const auto face = membership(model.num_vertices(), model.face_vertex_ids());
   AnimateOptions ao;
   ao.mesher = options.mesher;
-  ao.drop_stray_garment = options.drop_stray_garment;
+  ao.drop_strays = options.drop_strays;
   const torch::Tensor train_poses = training_poses(subject, model);
   Progress progress("eval", end - begin);
   for (int64_t i = begin; i < end; ++i) {

@@ -100,6 +100,20 @@ double mean_nn_distance(const MatX3f& from, const MatX3f& to) {
 
 }  // namespace
 
+// Which points' small detached pieces count as strays: garment points whatever their label, body
+// points off the hands; hand points keep a piece (a fingertip the sparse points detached).
+TEST(StrayCandidates, GarmentAndBodyButNotHands) {
+  pipeline::PosedComposite posed;
+  posed.points = MatX3f::Zero(5, 3);
+  posed.labels.resize(5);
+  posed.labels << 1, body::parse_part_names("left_hand")[0], body::parse_part_names("right_hand")[0],
+      body::parse_part_names("left_hand")[0], body::parse_part_names("left_leg")[0];
+  posed.garment = {0, 0, 0, 1, 0};
+  EXPECT_EQ(pipeline::stray_candidates(posed), (std::vector<uint8_t>{1, 0, 0, 1, 1}));
+  posed.garment.pop_back();
+  EXPECT_THROW(pipeline::stray_candidates(posed), Error);
+}
+
 TEST_F(Pipeline, AnimateTrainingPosesReproducesScans) {
   const auto model = body::SmplxModel::load(model_);
   const auto avatar = pipeline::load_avatar_any(path("av_a"));

@@ -1,7 +1,9 @@
 // Small surface pieces that only some kind of point supports (issue #21): a garment is sewn in
-// one piece, so a small piece apart from the rest that only garment points lie on is a few
-// stray points the posing moved off the cloth (measured 7-15 mm from the scan), not a part of
-// it. Fingertips the sparse points detach are supported by body points and stay.
+// one piece and a body is one piece, so a small piece apart from the rest that only garment
+// points lie on (measured 7-15 mm from the scan), or only body points off the hands (thigh points
+// beside a skirt, 2.5-4.9 cm off the surface), is a few points the posing moved off, not a part
+// of it. Fingertips the sparse points detach are supported by hand points and stay
+// (pipeline::stray_candidates picks the kinds).
 // Shapes: N points, V vertices, F faces.
 #pragma once
 #include <cstdint>

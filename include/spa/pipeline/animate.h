@@ -23,9 +23,9 @@ struct AnimateOptions {
   bool write_points = false;        // also write the posed points (with labels) as PLY
   bool render = false;              // a PNG per frame and a contact sheet
   int color_neighbours = 4;         // K of the inverse-distance colour aggregation (METHOD.md section 7)
-  // Drop the small mesh pieces that only garment points support (mesh/stray_pieces.h): a garment
-  // is one piece, so they are stray points, not cloth (spectral mesher only).
-  bool drop_stray_garment = true;
+  // Drop the small mesh pieces that only stray_candidates support (mesh/stray_pieces.h): garment
+  // and body are each one piece, so they are points posed off the surface (spectral mesher only).
+  bool drop_strays = true;
   bool verbose = false;             // per-stage timing breakdown
   // Set: each frame's mesh is this rest mesh moved (fixed_topology.h, what the baked glTF holds)
   // instead of a new surface meshed from the posed points.
@@ -47,6 +47,11 @@ struct AnimateReport {
 // Vertex colours by K-NN inverse-distance aggregation of per-point colours [N,3] (0..1) at the
 // mesh vertices [V,3]; d = 0 takes the coincident point's colour.
 MatX3u8 aggregate_vertex_colors(const MatX3f& vertices, const MatX3f& points, const MatX3f& point_colors, int k);
+
+// Points whose small pieces apart from the main surface are strays (AnimateOptions::drop_strays):
+// garment points, and body points off the hands. A piece that a hand point supports stays: the
+// sparse finger points can detach a real fingertip. [N] 1 = candidate.
+std::vector<uint8_t> stray_candidates(const PosedComposite& posed);
 
 // Poses, meshes and colours one frame.
 Mesh animate_frame(const CompositeAvatar& avatar, const body::SmplxModel& model, const body::SmplxParams& params,

@@ -25,7 +25,7 @@ struct EvalOptions {
   // When set, each frame's avatar and scan-points meshes are written here as
   // <take>_<frame>.<method>.ply, to look at what the figures measure (spa eval --meshes).
   fs::path mesh_dir;
-  bool drop_stray_garment = true;  // AnimateOptions::drop_stray_garment for the avatar's meshes
+  bool drop_strays = true;  // AnimateOptions::drop_strays for the avatar's meshes
   // Sharding over processes (spa eval --dist): the selected frames split into `shards`
   // contiguous blocks, this process evaluating block `shard`; concatenating the blocks' rows in
   // shard order gives the rows of one process (each frame's metrics depend on that frame only).
