@@ -4,6 +4,7 @@
 #include <chrono>
 #include <future>
 
+#include "spa/body/parts.h"
 #include "spa/core/error.h"
 #include "spa/core/json.h"
 #include "spa/core/log.h"
@@ -83,15 +84,12 @@ MatX3u8 aggregate_vertex_colors(const MatX3f& vertices, const MatX3f& points, co
 }
 
 std::vector<uint8_t> stray_candidates(const PosedComposite& posed) {
-  constexpr int kLeftHand = 4, kRightHand = 5;  // body/parts.h part ids
   const auto n = static_cast<size_t>(posed.points.rows());
   SPA_CHECK(posed.garment.size() == n && static_cast<size_t>(posed.labels.size()) == n,
             "stray candidates: {} points, {} garment flags, {} labels", n, posed.garment.size(), posed.labels.size());
-  std::vector<uint8_t> candidate(n);
-  for (size_t i = 0; i < n; ++i) {
-    const int part = posed.labels[static_cast<Eigen::Index>(i)];
-    candidate[i] = posed.garment[i] || (part != kLeftHand && part != kRightHand);
-  }
+  std::vector<uint8_t> candidate(n, 1);
+  for (const int i : body::hand_vertex_ids(std::vector<int>(posed.labels.data(), posed.labels.data() + n)))
+    candidate[static_cast<size_t>(i)] = posed.garment[static_cast<size_t>(i)];
   return candidate;
 }
 

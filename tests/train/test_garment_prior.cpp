@@ -135,27 +135,42 @@ TEST(GarmentPrior, OnlyFarSurfaceGetsPointsAtTheBodysDensity) {
 
 // A slab "body" whose left half (x < 0) the scan shows, with a sheet 5 cm above the right half:
 // the right half's faces are hidden under the sheet, the left half's lie on the scan.
-TEST(GarmentPrior, BodyFacesFarFromTheScanAreHidden) {
-  const Mesh body = synth::make_thin_sheet(0.3, 0.3, 0.1, 0.02);
-  Mesh left = body;
-  std::vector<Eigen::RowVector3i> kept;
-  for (int64_t f = 0; f < body.num_faces(); ++f) {
+// A 30 cm slab in 2 cm cells stands for the body. The scan is the slab's left half (x < 0) and a
+// 4 mm sheet over the right half, its underside 4.8 cm above the slab's top (y = 0.05): a skirt.
+struct HalfCoveredSlab {
+  Mesh body, left, sheet;
+  HalfCoveredSlab() : body(synth::make_thin_sheet(0.3, 0.3, 0.1, 0.02)), left(body) {
+    std::vector<Eigen::RowVector3i> kept;
+    for (int64_t f = 0; f < body.num_faces(); ++f)
+      if (centroid_x(f) < 0) kept.push_back(body.faces.row(f));
+    left.faces.resize(static_cast<int64_t>(kept.size()), 3);
+    for (size_t f = 0; f < kept.size(); ++f) left.faces.row(static_cast<int64_t>(f)) = kept[f];
+    sheet = synth::make_thin_sheet(0.15, 0.3, 0.004, 0.02);
+    sheet.vertices.col(0).array() += 0.075f;  // over x in [0, 0.15]
+    sheet.vertices.col(1).array() += 0.1f;
+  }
+  float centroid_x(int64_t f) const {
     float cx = 0;
     for (int k = 0; k < 3; ++k) cx += body.vertices(body.faces(f, k), 0) / 3;
-    if (cx < 0) kept.push_back(body.faces.row(f));
+    return cx;
   }
-  left.faces.resize(static_cast<int64_t>(kept.size()), 3);
-  for (size_t f = 0; f < kept.size(); ++f) left.faces.row(static_cast<int64_t>(f)) = kept[f];
-  Mesh sheet = synth::make_thin_sheet(0.15, 0.3, 0.004, 0.02);
-  sheet.vertices.col(0).array() += 0.075f;  // over x in [0, 0.15]
-  sheet.vertices.col(1).array() += 0.1f;    // its underside 4.8 cm above the slab's top (y = 0.05)
-  const Mesh scan = concat({left, sheet});
+  // Visible faces under the sheet, past x = 6 cm.
+  int64_t visible_under_sheet(const std::vector<uint8_t>& hidden) const {
+    int64_t n = 0;
+    for (int64_t f = 0; f < body.num_faces(); ++f) n += centroid_x(f) > 0.06f && !hidden[f];
+    return n;
+  }
+};
+
+TEST(GarmentPrior, BodyFacesFarFromTheScanAreHidden) {
+  const HalfCoveredSlab slab;
+  const Mesh& body = slab.body;
+  const Mesh scan = concat({slab.left, slab.sheet});
   const std::vector<uint8_t> hidden = hidden_body_faces(scan, body.vertices, body.faces, 0.03);
   ASSERT_EQ(static_cast<int64_t>(hidden.size()), body.num_faces());
   int64_t right = 0;
   for (int64_t f = 0; f < body.num_faces(); ++f) {
-    float cx = 0;
-    for (int k = 0; k < 3; ++k) cx += body.vertices(body.faces(f, k), 0) / 3;
+    const float cx = slab.centroid_x(f);
     // On the scan: distance 0. Past x = 6 cm the nearest scan surface is the sheet (>= 4.8 cm) or
     // the left half (>= 4 cm away, its faces reach at most one 2 cm cell past x = 0).
     if (cx < 0) EXPECT_EQ(hidden[f], 0) << "face " << f << " lies on the scan";
@@ -170,24 +185,13 @@ TEST(GarmentPrior, BodyFacesFarFromTheScanAreHidden) {
   Mesh scrap = synth::make_thin_sheet(0.02, 0.02, 0.004, 0.01);
   scrap.vertices.col(0).array() += 0.12f;
   scrap.vertices.col(1).array() += 0.052f;
-  const Mesh grazed = concat({left, sheet, scrap});
-  auto island_faces = [&](const std::vector<uint8_t>& h) {
-    int64_t n = 0;
-    for (int64_t f = 0; f < body.num_faces(); ++f) {
-      float cx = 0;
-      for (int k = 0; k < 3; ++k) cx += body.vertices(body.faces(f, k), 0) / 3;
-      n += cx > 0.06f && !h[f];
-    }
-    return n;
-  };
-  EXPECT_GT(island_faces(hidden_body_faces(grazed, body.vertices, body.faces, 0.03)), 0) << "no island to hide";
+  const Mesh grazed = concat({slab.left, slab.sheet, scrap});
+  EXPECT_GT(slab.visible_under_sheet(hidden_body_faces(grazed, body.vertices, body.faces, 0.03)), 0)
+      << "no island to hide";
   const std::vector<uint8_t> no_islands = hidden_body_faces(grazed, body.vertices, body.faces, 0.03, 0.01);
-  EXPECT_EQ(island_faces(no_islands), 0);
-  for (int64_t f = 0; f < body.num_faces(); ++f) {
-    float cx = 0;
-    for (int k = 0; k < 3; ++k) cx += body.vertices(body.faces(f, k), 0) / 3;
-    if (cx < 0) ASSERT_EQ(no_islands[f], 0) << "face " << f << " of the big visible half was hidden";
-  }
+  EXPECT_EQ(slab.visible_under_sheet(no_islands), 0);
+  for (int64_t f = 0; f < body.num_faces(); ++f)
+    if (slab.centroid_x(f) < 0) ASSERT_EQ(no_islands[f], 0) << "face " << f << " of the big visible half was hidden";
   for (uint8_t h : hidden_body_faces(scan, body.vertices, body.faces, 0.2)) ASSERT_EQ(h, 0) << "nothing is 20 cm away";
   EXPECT_THROW(hidden_body_faces(scan, body.vertices, body.faces, 0.0), Error);
 }
@@ -195,36 +199,19 @@ TEST(GarmentPrior, BodyFacesFarFromTheScanAreHidden) {
 // A narrow strip of scan along the hidden half's top, joined to the visible half (a thigh that
 // grazes the skirt along a line): its visible faces are no island, so only the opening hides them.
 TEST(GarmentPrior, NarrowVisibleNecksInsideTheHiddenPartAreHidden) {
-  const Mesh body = synth::make_thin_sheet(0.3, 0.3, 0.1, 0.02);
-  auto centroid_x = [&](int64_t f) {
-    float cx = 0;
-    for (int k = 0; k < 3; ++k) cx += body.vertices(body.faces(f, k), 0) / 3;
-    return cx;
-  };
-  Mesh left = body;
-  std::vector<Eigen::RowVector3i> kept;
-  for (int64_t f = 0; f < body.num_faces(); ++f)
-    if (centroid_x(f) < 0) kept.push_back(body.faces.row(f));
-  left.faces.resize(static_cast<int64_t>(kept.size()), 3);
-  for (size_t f = 0; f < kept.size(); ++f) left.faces.row(static_cast<int64_t>(f)) = kept[f];
-  Mesh sheet = synth::make_thin_sheet(0.15, 0.3, 0.004, 0.02);
-  sheet.vertices.col(0).array() += 0.075f;
-  sheet.vertices.col(1).array() += 0.1f;
+  const HalfCoveredSlab slab;
+  const Mesh& body = slab.body;
   Mesh strip = synth::make_thin_sheet(0.14, 0.004, 0.004, 0.01);  // x in [-0.01, 0.13], 4 mm wide
   strip.vertices.col(0).array() += 0.06f;
   strip.vertices.col(1).array() += 0.052f;  // on the slab's top
-  const Mesh scan = concat({left, sheet, strip});
-  auto neck_faces = [&](const std::vector<uint8_t>& h) {
-    int64_t n = 0;
-    for (int64_t f = 0; f < body.num_faces(); ++f) n += centroid_x(f) > 0.06f && !h[f];
-    return n;
-  };
+  const Mesh scan = concat({slab.left, slab.sheet, strip});
   const std::vector<uint8_t> distance_only = hidden_body_faces(scan, body.vertices, body.faces, 0.015);
-  ASSERT_GT(neck_faces(distance_only), 0) << "the strip leaves no visible faces to hide";
+  ASSERT_GT(slab.visible_under_sheet(distance_only), 0) << "the strip leaves no visible faces to hide";
   const std::vector<uint8_t> cleaned = hidden_body_faces(scan, body.vertices, body.faces, 0.015, 1e-6);
-  EXPECT_EQ(neck_faces(cleaned), 0) << "the neck along the strip stays visible";
+  EXPECT_EQ(slab.visible_under_sheet(cleaned), 0) << "the neck along the strip stays visible";
   for (int64_t f = 0; f < body.num_faces(); ++f)
-    if (centroid_x(f) < -0.02f) ASSERT_EQ(cleaned[f], 0) << "face " << f << " of the wide visible half was hidden";
+    if (slab.centroid_x(f) < -0.02f)
+      ASSERT_EQ(cleaned[f], 0) << "face " << f << " of the wide visible half was hidden";
 }
 
 // Garment coverage: mean distance from the posed test scans' far-from-body samples to the
