@@ -33,6 +33,8 @@ find_package(embree 3 REQUIRED)
 find_package(lemon REQUIRED)
 find_package(TinyGLTF REQUIRED)
 find_package(Threads REQUIRED)
+pkg_check_modules(SPA_HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)   # spa view's HTTP server
+find_package(OpenSSL REQUIRED COMPONENTS Crypto)                      # SHA-256 of the CSP's script hashes
 # ATen's at::parallel_for is a header template: spa's own loops are parallel only when compiled
 # with OpenMP (the runtime LibTorch uses, libgomp).
 find_package(OpenMP REQUIRED)

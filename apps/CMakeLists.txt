@@ -6,6 +6,11 @@ if(SPA_USE_PCH)
   target_precompile_headers(spa_cli_util REUSE_FROM spa_core)
 endif()
 
+# spa view's HTTP server on cpp-httplib, apart so that httplib's defines (which must match how
+# Debian built the library) reach no other source, and without the LibTorch precompiled header.
+add_library(spa_view_server STATIC cli/static_server.cpp)
+target_link_libraries(spa_view_server PUBLIC spa_core PRIVATE PkgConfig::SPA_HTTPLIB OpenSSL::Crypto)
+
 # The CLI: verbs live in a library so tests can call run_cli(); main.cpp only converts argv.
 add_library(spa_cli STATIC
   cli/run_cli.cpp
@@ -22,10 +27,9 @@ add_library(spa_cli STATIC
   cli/verb_pose.cpp
   cli/verb_render.cpp
   cli/verb_train.cpp
-  cli/static_server.cpp
   cli/verb_view.cpp
 )
-target_link_libraries(spa_cli PUBLIC spa_core spa_cli_util spa_bench)
+target_link_libraries(spa_cli PUBLIC spa_core spa_cli_util spa_bench spa_view_server)
 if(SPA_USE_PCH)
   target_precompile_headers(spa_cli REUSE_FROM spa_core)
 endif()

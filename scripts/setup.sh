@@ -17,6 +17,7 @@ packages=(
   libembree-dev                             # ray casting for renders and inside tests
   liblemon-dev                              # exact assignment (EMD reference)
   libtinygltf-dev                           # glTF export and its round-trip check
+  libcpp-httplib-dev                        # spa view's HTTP server
   libgtest-dev libgmock-dev libbenchmark-dev
   pybind11-dev python3-dev                  # the Python module spa (python/, SPA_PYTHON)
 )
@@ -32,6 +33,7 @@ if ((tests)); then
   packages+=(python3-numpy python3-scipy)   # real producers of .npy/.npz/.pkl for the tests
   packages+=(python3-pytest)                # the Python module's tests (tests/python)
   packages+=(chromium)                      # the viewer's browser tests (playwright-core drives it)
+  packages+=(clang libclang-rt-14-dev)      # the fuzz targets' build and run (ctest Fuzz.BuildAndRun: libFuzzer, ASan, UBSan)
 fi
 if ((web)); then                            # web/: the viewer (three.js), glTF-Validator, Playwright
   # Debian's node + npm, unless a node with npm is already there (a nodesource nodejs ships npm).
@@ -54,7 +56,7 @@ if ((web)); then
   cd "$(dirname "$0")/../web"
   if [[ ! -f node_modules/.package-lock.json || package-lock.json -nt node_modules/.package-lock.json ]]; then
     echo "setup: npm ci in web/"
-    npm ci --no-audit --no-fund --loglevel=error >/dev/null
+    npm ci --ignore-scripts --no-audit --no-fund --loglevel=error >/dev/null  # no package's install scripts run
   fi
   if [[ ! -f dist/index.html || -n "$(find src build.mjs -newer dist/index.html -print -quit)" ]]; then
     node build.mjs >/dev/null

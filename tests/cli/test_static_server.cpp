@@ -1,7 +1,7 @@
 // spa view's HTTP server (apps/cli/static_server.h) against a raw socket client: a large file
 // arrives whole even when the client sends bytes the server never reads (a plain close() would
 // answer those with a reset and the client would lose the response's tail), HEAD has no body,
-// missing files and paths out of the folder are 404.
+// missing files and paths out of the folder are 404. The attacks: test_hostile_requests.cpp.
 #include <arpa/inet.h>
 #include <fmt/format.h>
 #include <gtest/gtest.h>
@@ -55,26 +55,29 @@ TEST(StaticServer, LargeFileArrivesWholeHeadHasNoBodyAndOutsidePathsAre404) {
   for (auto& c : big) c = static_cast<char>(rng());
   std::ofstream(dir / "big.glb", std::ios::binary).write(big.data(), static_cast<std::streamsize>(big.size()));
   std::ofstream(dir / "index.html") << "<p>hi</p>";
-  spa::cli::StaticServer server(dir.path(), {dir / "big.glb"}, 0);
+  spa::cli::ServeOptions options;
+  options.port = 0;
+  spa::cli::StaticServer server(dir.path(), {dir / "big.glb"}, options);
+  const std::string host = fmt::format("Host: 127.0.0.1:{}\r\n", server.port());
   std::atomic<bool> stop{false};
   std::thread serving([&] { server.serve([&] { return stop.load(); }); });
 
-  const std::string get = "GET /big.glb HTTP/1.1\r\nHost: 127.0.0.1\r\n\r\n";
+  const std::string get = "GET /big.glb HTTP/1.1\r\n" + host + "\r\n";
   const std::string plain = fetch(server.port(), get);
   EXPECT_NE(plain.find("Content-Length: " + std::to_string(big.size())), std::string::npos) << plain.substr(0, 200);
   EXPECT_NE(plain.find("Content-Type: model/gltf-binary"), std::string::npos);
   EXPECT_TRUE(body_of(plain) == big) << body_of(plain).size() << " of " << big.size() << " bytes";
   const std::string with_late_bytes = fetch(server.port(), get, "EXTRA BYTES THE SERVER NEVER READS");
   EXPECT_TRUE(body_of(with_late_bytes) == big) << body_of(with_late_bytes).size() << " of " << big.size() << " bytes";
-  EXPECT_TRUE(body_of(fetch(server.port(), "GET " + server.file_url(0).insert(0, "/") + " HTTP/1.1\r\n\r\n")) == big);
+  EXPECT_TRUE(body_of(fetch(server.port(), "GET /" + server.file_url(0) + " HTTP/1.1\r\n" + host + "\r\n")) == big);
 
-  const std::string head = fetch(server.port(), "HEAD /big.glb HTTP/1.1\r\n\r\n");
+  const std::string head = fetch(server.port(), "HEAD /big.glb HTTP/1.1\r\n" + host + "\r\n");
   EXPECT_EQ(head.rfind("HTTP/1.1 200 OK", 0), 0u) << head;
   EXPECT_EQ(body_of(head), "");
-  EXPECT_EQ(body_of(fetch(server.port(), "GET / HTTP/1.1\r\n\r\n")), "<p>hi</p>");
+  EXPECT_EQ(body_of(fetch(server.port(), "GET / HTTP/1.1\r\n" + host + "\r\n")), "<p>hi</p>");
   for (const char* path : {"/missing.glb", "/../etc/passwd", "/files/1/big.glb", "/files/0"})
-    EXPECT_EQ(fetch(server.port(), fmt::format("GET {} HTTP/1.1\r\n\r\n", path)).rfind("HTTP/1.1 404", 0), 0u) << path;
-  EXPECT_EQ(fetch(server.port(), "POST / HTTP/1.1\r\n\r\n").rfind("HTTP/1.1 405", 0), 0u);
+    EXPECT_EQ(fetch(server.port(), fmt::format("GET {} HTTP/1.1\r\n{}\r\n", path, host)).rfind("HTTP/1.1 404", 0), 0u) << path;
+  EXPECT_EQ(fetch(server.port(), "POST / HTTP/1.1\r\n" + host + "\r\n").rfind("HTTP/1.1 405", 0), 0u);
   stop = true;
   serving.join();
 }
