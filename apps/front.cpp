@@ -76,7 +76,7 @@ int main(int argc, char** argv) {
   if (const int rc = spa::front::precheck_params(argc, argv)) return rc;
   // OpenMP reads this once, when libgomp initialises in spa-cli, so it has to be in the
   // environment before exec (passive: spinning threads made 2-thread runs up to 10x slower on a
-  // busy machine, KERNELS.md). A value already set wins.
+  // busy machine, docs/METHOD.md section 13). A value already set wins.
   setenv("OMP_WAIT_POLICY", "passive", 0);
   // c10d logs through glog, read at LibTorch's load: without this a refused port prints three
   // glog lines before spa's own one-line error (spa train --dist). A value already set wins.

@@ -14,7 +14,7 @@
 
 int main(int argc, char** argv) {
   // OpenMP reads OMP_WAIT_POLICY once, in libgomp's constructor, before main; passive waiting,
-  // because spinning threads made 2-thread runs up to 10x slower on a busy machine (KERNELS.md).
+  // because spinning threads made 2-thread runs up to 10x slower on a busy machine (docs/METHOD.md section 13).
   // The front sets it before exec. Run directly without it, re-exec once with it set (this costs
   // a second start of LibTorch; setting it from .preinit_array does not work: glibc's own
   // initialiser resets environ after it, BENCHMARKS.md "Start-up").

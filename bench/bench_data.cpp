@@ -1,5 +1,5 @@
 // `spa bench data`: time to load one scan frame in each X-Humans mesh format, and to sample
-// 51,200 oriented points (METHOD.md section 5, N per frame) from a 100k-face scan, against
+// 51,200 oriented points (docs/METHOD.md section 5, N per frame) from a 100k-face scan, against
 // Open3D's samplers on the same mesh in the same run; and reading the body model's npz (issue #23)
 // against zlib, which numpy.load and spa before libdeflate used, on the same DEFLATE streams.
 

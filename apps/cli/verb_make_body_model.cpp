@@ -1,5 +1,5 @@
 // spa make-body-model --out FILE.npz [--seed N] [--layout v1.1|v1.0] [--vertices N]
-// Writes the synthetic SMPL-X-format body model (spa/synth/synthetic_model.h, docs/SMPLX.md).
+// Writes the synthetic SMPL-X-format body model (spa/synth/synthetic_model.h, docs/METHOD.md section 12).
 #include <chrono>
 #include <cstdio>
 

@@ -1,4 +1,4 @@
-// `spa make-subject`: a synthetic scan subject in the X-Humans layout (METHOD.md section 11).
+// `spa make-subject`: a synthetic scan subject in the X-Humans layout (docs/METHOD.md section 11).
 #include "spa/body/smplx_model.h"
 #include "spa/cli/cli_util.h"
 #include "spa/cli/verbs.h"

@@ -16,7 +16,7 @@
 namespace spa::cli {
 
 int verb_train(const Args& args) {
-  CLI::App app{"Train an avatar from a subject's scans (METHOD.md sections 2-7). Writes AVATAR/avatar.json + "
+  CLI::App app{"Train an avatar from a subject's scans (docs/METHOD.md sections 2-7). Writes AVATAR/avatar.json + "
                "avatar.npz, train_config.json, train_log.csv, loss_curve.png.",
                "spa train"};
   std::string model_path, subject, out, preset, config_path;

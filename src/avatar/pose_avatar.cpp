@@ -51,7 +51,7 @@ Deformed deform_points(nn::DeltaNet& delta_net, nn::LbsNet& lbs_net, const torch
     auto out = delta_net->forward(x, cond, attention);
     d.offset = out.offset;
     d.canonical = x + d.offset;
-    // eq. (3): the normal turns with the predicted rotation (axis-angle, METHOD.md section 3).
+    // eq. (3): the normal turns with the predicted rotation (axis-angle, docs/METHOD.md section 3).
     const auto R = body::axis_angle_to_matrix(out.rotation);  // [B,N,3,3]
     d.canonical_normals = torch::matmul(R, n.unsqueeze(-1)).squeeze(-1);
   } else {

@@ -37,7 +37,7 @@ ChainResult batch_rigid_transform(const torch::Tensor& rot_mats, const torch::Te
   auto R = G.index({F::Ellipsis, F::Slice(0, 3), F::Slice(0, 3)});  // [B,J,3,3]
   auto t = G.index({F::Ellipsis, F::Slice(0, 3), 3});               // [B,J,3]
   out.posed_joints = t;
-  // SMPLX.md step 7: A_j = [R^g_j | t^g_j - R^g_j J_j], so A_j maps a rest point to its posed place.
+  // docs/METHOD.md section 12, step 7: A_j = [R^g_j | t^g_j - R^g_j J_j], so A_j maps a rest point to its posed place.
   auto t_rest = t - torch::matmul(R, joints.unsqueeze(-1)).squeeze(-1);
   out.A = torch::cat({torch::cat({R, t_rest.unsqueeze(-1)}, -1), bottom}, -2);
   return out;

@@ -30,7 +30,7 @@ const char* joint_name(int j) {
 
 int part_of_joint(int j) {
   SPA_CHECK(j >= 0 && j < kNumSmplxJoints, "joint id {} out of range 0..{}", j, kNumSmplxJoints - 1);
-  // SMPLX.md "The 8 semantic parts".
+  // docs/METHOD.md section 12, "The 8 semantic parts".
   static const int table[kNumSmplxJoints] = {
       1, 6, 7, 1, 6, 7, 1, 6, 7, 1, 6, 7,  // 0..11: pelvis, hips, spine1, knees, spine2, ankles, spine3, feet
       0, 1, 1, 0,                          // 12 neck, 13/14 collars, 15 head

@@ -11,7 +11,7 @@ namespace F = torch::indexing;
 torch::Tensor axis_angle_to_matrix(const torch::Tensor& aa) {
   SPA_CHECK(aa.dim() >= 1 && aa.size(-1) == 3, "axis_angle_to_matrix: expected [...,3], got {} dims with last size {}",
             aa.dim(), aa.dim() ? aa.size(-1) : 0);
-  // SMPLX.md step 5 / smplx batch_rodrigues: the 1e-8 offset keeps the zero rotation differentiable.
+  // docs/METHOD.md section 12, step 5 / smplx batch_rodrigues: the 1e-8 offset keeps the zero rotation differentiable.
   auto angle = torch::norm(aa + 1e-8, 2, {-1}, /*keepdim=*/true);  // [...,1]
   auto dir = aa / angle;                                              // [...,3]
   auto c = torch::cos(angle).unsqueeze(-1);                           // [...,1,1]

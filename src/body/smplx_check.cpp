@@ -144,7 +144,7 @@ SmplxLayout check_smplx_arrays(const ArrayViews& arrays, const std::string& sour
   Checker val(arrays, source);
   SmplxLayout m;
   const int64_t J = kNumSmplxJoints;
-  // The kinematic tree fixes J; the params layout (SMPLX.md "Forward pass") needs the 55 SMPL-X joints.
+  // The kinematic tree fixes J; the params layout (docs/METHOD.md section 12, "Forward pass") needs the 55 SMPL-X joints.
   {
     val.check_shape("kintree_table", val.get("kintree_table"), {2, -1}, "(2, J=55)");
     const auto& k = val.integral("kintree_table", {2, -1}, "(2, J=55)");

@@ -1,4 +1,4 @@
-// SMPL-X loading, validation and the forward pass (/work/shared/docs/SMPLX.md).
+// SMPL-X loading, validation and the forward pass (docs/METHOD.md section 12).
 #include "spa/body/smplx_model.h"
 
 #include <torch/torch.h>
@@ -108,7 +108,7 @@ SmplxModel SmplxModel::from_arrays_consumed(SmplxArrays&& arrays, const std::str
   }
   auto jr = take("J_regressor", torch::kFloat64);
   {
-    // The shape and expression bases as multiplied, [n,V*3]; SMPLX.md step 4, J = J_regressor @
+    // The shape and expression bases as multiplied, [n,V*3]; docs/METHOD.md section 12, step 4, J = J_regressor @
     // v_shaped, is linear in betas and expression: fold the regressor into the bases once,
     // J = J_template + betas @ J_shape_basis + expr @ J_expr_basis (products in float64).
     auto sd = take("shapedirs", torch::kFloat64);

@@ -14,7 +14,7 @@ namespace spa {
 
 void configure_allocator() {
   // glibc mmaps blocks above 128 KiB and returns them on free: at 51,200 points every activation
-  // is such a block, and the page faults made a training step 2-3x slower (KERNELS.md).
+  // is such a block, and the page faults made a training step 2-3x slower (docs/METHOD.md section 13).
   mallopt(M_MMAP_THRESHOLD, 1 << 30);
   mallopt(M_TRIM_THRESHOLD, 1 << 30);
   mallopt(M_ARENA_MAX, 4);

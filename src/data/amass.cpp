@@ -14,7 +14,7 @@ torch::Tensor zup_to_yup() {
   return torch::tensor({1.0f, 0.0f, 0.0f, 0.0f, 0.0f, 1.0f, 0.0f, -1.0f, 0.0f}).view({3, 3});
 }
 
-// The rest pelvis joint J0 [3] for these betas (rotations pivot about it, SMPLX.md step 6).
+// The rest pelvis joint J0 [3] for these betas (rotations pivot about it, docs/METHOD.md section 12, step 6).
 torch::Tensor pelvis_rest(const body::SmplxModel& model, const torch::Tensor& betas /*[1,nb]*/) {
   torch::NoGradGuard no_grad;
   body::SmplxParams p = body::SmplxParams::zeros(1, betas.size(1), model.num_expression());
@@ -58,7 +58,7 @@ body::SmplxParams read_amass_sequence(const fs::path& path, const body::SmplxMod
   torch::Tensor hand = get_2d(z, "pose_hand", 90, T, path), jaw = get_2d(z, "pose_jaw", 3, T, path);
   torch::Tensor eye = get_2d(z, "pose_eye", 6, T, path);
   const torch::Tensor poses = get_2d(z, "poses", 165, T, path);
-  if (poses.defined()) {  // full pose: global, body 21, jaw, leye, reye, hands (SMPLX.md)
+  if (poses.defined()) {  // full pose: global, body 21, jaw, leye, reye, hands (docs/METHOD.md section 12)
     if (!root.defined()) root = poses.slice(1, 0, 3);
     if (!body.defined()) body = poses.slice(1, 3, 66);
     if (!jaw.defined()) jaw = poses.slice(1, 66, 69);

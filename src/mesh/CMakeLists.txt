@@ -14,7 +14,7 @@ target_sources(spa_core PRIVATE
 set_source_files_properties(open3d_loader.cpp DIRECTORY ${PROJECT_SOURCE_DIR}/src
                             PROPERTIES COMPILE_DEFINITIONS SPA_PLUGIN_BUILD_DIR="${CMAKE_BINARY_DIR}")
 # FFTW (single precision, threaded) for the spectral Poisson solver; Debian's libfftw3-dev ships
-# pkg-config files only (docs/KERNELS.md).
+# pkg-config files only (docs/METHOD.md section 13).
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(SPA_FFTW3F REQUIRED IMPORTED_TARGET fftw3f)
 find_library(SPA_FFTW3F_THREADS fftw3f_threads REQUIRED)

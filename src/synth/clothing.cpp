@@ -139,7 +139,7 @@ ClothedTemplate build_clothed_template(const body::SmplxModel& model, const torc
   t.body_normals = per_vertex_normals(body_rest, R.faces);
   const std::vector<int> body_parts = body::vertex_parts_from_weights(body_w);
 
-  // Landmarks (SMPLX.md joint order).
+  // Landmarks (docs/METHOD.md section 12 joint order).
   const auto J = [&](int j) { return Eigen::Vector3f(t.rest_joints.row(j).transpose()); };
   const float y_waist = J(3).y(), y_neck = J(12).y(), y_ankle = std::min(J(7).y(), J(8).y());
   const float elbow_x = 0.5f * (std::abs(J(18).x()) + std::abs(J(19).x()));

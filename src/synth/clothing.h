@@ -1,4 +1,4 @@
-// Private to src/data: the clothed canonical surface of a synthetic subject (METHOD.md section
+// Private to src/data: the clothed canonical surface of a synthetic subject (docs/METHOD.md section
 // 11) and its posing. The body model's rest mesh is refined to the target resolution; garments
 // (shirt, trousers or a skirt, shoes, hair) are offsets along the rest normals with a smoothed
 // thickness field, a skirt is a separate flared shell skinned by blending pelvis and hip weights

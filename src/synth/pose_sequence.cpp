@@ -11,7 +11,7 @@ namespace spa::synth {
 namespace {
 
 constexpr int kJoints = 55;
-// SMPL-X joints used below (SMPLX.md).
+// SMPL-X joints used below (docs/METHOD.md section 12).
 enum J {
   Pelvis = 0, LHip = 1, RHip = 2, Spine1 = 3, LKnee = 4, RKnee = 5, Spine2 = 6, LAnkle = 7, RAnkle = 8,
   Spine3 = 9, Neck = 12, LCollar = 13, RCollar = 14, Head = 15, LShoulder = 16, RShoulder = 17,
@@ -36,7 +36,7 @@ Pose base_pose() {
   return p;
 }
 
-// Archetypes: pose offsets at cycle phase t (in cycles). Signs (SMPLX.md, joint axes parallel to
+// Archetypes: pose offsets at cycle phase t (in cycles). Signs (docs/METHOD.md section 12, joint axes parallel to
 // world at rest, Y up, +Z forward, body's left at +X): hip flexion -x, knee flexion +x, spine
 // forward bend +x, left arm raise +z (right -z), left elbow flexion -y (right +y).
 void walk(Pose& p, double t, double a) {

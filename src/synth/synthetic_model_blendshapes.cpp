@@ -1,4 +1,4 @@
-// Shape, expression and pose-corrective directions of the synthetic body (docs/SMPLX.md):
+// Shape, expression and pose-corrective directions of the synthetic body (docs/METHOD.md section 12):
 // the first shape components are meaningful (size, girth, leg length, shoulder width, arm length,
 // hips, torso length, head size, chest depth, limb girth), the rest small smooth random normal
 // fields; expression components act only on the face (exactly zero elsewhere); pose correctives

@@ -2,7 +2,7 @@
 // Hands: the mean is a relaxed curl (flexion towards the palm, palm down: about -z for the left
 // hand, +z for the right); the PCA basis is orthonormal, its first rows are a grasp, a spread and
 // a thumb opposition, the rest random (Gram-Schmidt). The right hand is the mirror image (y and z
-// of every axis-angle negated, docs/SMPLX.md). Landmarks: the 51 iBUG-68 points without the jaw
+// of every axis-angle negated, docs/METHOD.md section 12). Landmarks: the 51 iBUG-68 points without the jaw
 // contour, placed on the implicit face and attached to the nearest triangle.
 #include <Eigen/Geometry>
 #include <algorithm>

@@ -15,7 +15,7 @@ using Vec3 = Eigen::Vector3d;
 using Mat3 = Eigen::Matrix3d;
 constexpr int kJoints = 55;
 
-// SMPL-X joint parents (docs/SMPLX.md).
+// SMPL-X joint parents (docs/METHOD.md section 12).
 const std::vector<int>& smplx_parents();
 // The joint at the mirror position (left <-> right; midline joints map to themselves).
 using body::mirror_joint;

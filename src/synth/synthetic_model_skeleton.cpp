@@ -1,5 +1,5 @@
 // Skeleton and proportions of the synthetic body, and its implicit surface: a smooth union of
-// rounded cones, ellipsoids and rounded boxes attached to bones (docs/SMPLX.md: height ~1.7 m,
+// rounded cones, ellipsoids and rounded boxes attached to bones (docs/METHOD.md section 12: height ~1.7 m,
 // thigh ~0.37 m, shin ~0.41 m, upper arm ~0.27 m, forearm ~0.25 m, fingertips near |x| = 0.85 m).
 // Designed standing on y = 0; build_synthetic_body shifts the result down afterwards.
 #include <Eigen/Geometry>

@@ -87,7 +87,7 @@ body::SmplxParams params_from_sequence(const std::vector<PoseFrame>& seq, const 
     put(p.right_hand_pose, t, f.right_hand_pose.data(), 45);
     if (ne > 0) put(p.expression, t, f.expression.data(), std::min<int64_t>(ne, static_cast<int64_t>(f.expression.size())));
   }
-  // X-Humans stores hands relative to the hand mean (SMPLX.md, "Conventions").
+  // X-Humans stores hands relative to the hand mean (docs/METHOD.md section 12, "Conventions").
   p.left_hand_pose -= ml.view({1, 45});
   p.right_hand_pose -= mr.view({1, 45});
   return p;

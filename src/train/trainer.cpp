@@ -251,7 +251,7 @@ void Trainer::prepare() {
   }
   subject_desc_ = req_.subject.string();
 
-  // Template frame (METHOD.md section 2): translation removed; bones from the mean betas and the
+  // Template frame (docs/METHOD.md section 2): translation removed; bones from the mean betas and the
   // frame's own pose and expression.
   const auto& tf = loaded[o_.template_frame];
   A_template_ = avatar::subject_bone_transforms(model_, tf.params, mean_betas_)[0].contiguous();

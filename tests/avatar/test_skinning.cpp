@@ -1,4 +1,4 @@
-// Skinning of oriented points (METHOD.md section 2): identities that hold for any bones, and a
+// Skinning of oriented points (docs/METHOD.md section 2): identities that hold for any bones, and a
 // finite-difference check of the blend. The check against the body model's own forward pass is in
 // test_avatar.cpp.
 #include <gtest/gtest.h>

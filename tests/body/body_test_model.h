@@ -29,7 +29,7 @@ struct TestModel {
 TestModel make_test_model(const TestModelOptions& options = {});
 
 // Mirrors params: swaps left/right joints, negates the y and z of every axis-angle and the x of
-// transl (SMPLX.md "Conventions"). Hands must be full 45-d.
+// transl (docs/METHOD.md section 12, "Conventions"). Hands must be full 45-d.
 body::SmplxParams mirror_params(const body::SmplxParams& p);
 
 // Random params (float32, CPU): poses ~ N(0, pose_std), betas/expression ~ N(0, 1).

@@ -1,4 +1,4 @@
-"""Independent numpy reference of the SMPL-X forward pass (/work/shared/docs/SMPLX.md), float64.
+"""Independent numpy reference of the SMPL-X forward pass (docs/METHOD.md section 12), float64.
 
 Written from the document, not from the C++ code: a per-joint loop for the kinematic chain, the
 joint regressor applied to the shaped vertices, hands from PCA / mean as described.
@@ -16,7 +16,7 @@ import numpy as np
 
 
 def rodrigues(r):
-    """[N,3] axis-angle -> [N,3,3]; angle = |r + 1e-8| as SMPLX.md step 5."""
+    """[N,3] axis-angle -> [N,3,3]; angle = |r + 1e-8| as docs/METHOD.md section 12, step 5."""
     angle = np.linalg.norm(r + 1e-8, axis=1, keepdims=True)
     d = r / angle
     c = np.cos(angle)[:, :, None]

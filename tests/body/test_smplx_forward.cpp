@@ -1,4 +1,4 @@
-// The SMPL-X forward pass: SMPLX.md invariants, batching, PCA hands, gradients, parts.
+// The SMPL-X forward pass: docs/METHOD.md section 12 invariants, batching, PCA hands, gradients, parts.
 #include <gtest/gtest.h>
 #include <torch/torch.h>
 
@@ -242,7 +242,7 @@ TEST(Rotation, RoundTripAndOrthonormal) {
   aa[2] = torch::tensor({0.0, -1e-7, 2e-7}, torch::kFloat64);
   auto R = body::axis_angle_to_matrix(aa);
   auto I = torch::matmul(R, R.transpose(-1, -2)) - torch::eye(3, torch::kFloat64);
-  // The 1e-8 offset of SMPL-X's Rodrigues (SMPLX.md step 5) leaves axes unit only to ~1e-8.
+  // The 1e-8 offset of SMPL-X's Rodrigues (docs/METHOD.md section 12, step 5) leaves axes unit only to ~1e-8.
   EXPECT_LT(I.abs().max().item<double>(), 1e-7);
   EXPECT_GT(torch::det(R).min().item<double>(), 0.999999);
   auto back = body::matrix_to_axis_angle(R);

@@ -19,7 +19,7 @@ const std::vector<int> kSmplxParents = {-1, 0,  0,  0,  1,  2,  3,  4,  5,  6,  
                                         37, 38, 21, 40, 41, 21, 43, 44, 21, 46, 47, 21, 49, 50, 21, 52, 53};
 const std::vector<int> kSmplParents = {-1, 0, 0, 0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 9, 9, 12, 13, 14, 16, 17, 18, 19, 20, 21};
 
-// METHOD.md section 3 transcribed literally: walk joints from the root, split each joint's mass
+// docs/METHOD.md section 3 transcribed literally: walk joints from the root, split each joint's mass
 // among its children with the rule of its child count, in place, on [R,L] logits.
 torch::Tensor direct_formula(const std::vector<int>& parents, const torch::Tensor& z, int root_gate_extra_start) {
   const int J = static_cast<int>(parents.size());

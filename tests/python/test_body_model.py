@@ -110,7 +110,7 @@ def test_model_arrays(model, world):
     np.testing.assert_array_equal(model.parents, parents)
     parts = model.parts
     assert parts.shape == (model.num_vertices,) and parts.min() >= 0 and parts.max() <= 7
-    # part(v) = argmax of the summed weights of the part's joints (SMPLX.md).
+    # part(v) = argmax of the summed weights of the part's joints (docs/METHOD.md section 12).
     joints_of = [[12, 15, 22, 23, 24], [0, 3, 6, 9, 13, 14], [16, 18], [17, 19], [20] + list(range(25, 40)),
                  [21] + list(range(40, 55)), [1, 4, 7, 10], [2, 5, 8, 11]]
     summed = np.stack([d["weights"][:, js].sum(1) for js in joints_of], 1)

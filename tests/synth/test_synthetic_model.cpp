@@ -1,4 +1,4 @@
-// Tests of the synthetic body model (spa/synth/synthetic_model.h, docs/SMPLX.md): a closed,
+// Tests of the synthetic body model (spa/synth/synthetic_model.h, docs/METHOD.md section 12): a closed,
 // manifold, outward, mirror-symmetric surface with human proportions; weights and regressor
 // invariants; localised expressions; hand PCA; numpy reads the file; determinism; and strong
 // bends posed by linear blend skinning (an independent implementation here) neither flip nor
@@ -36,7 +36,7 @@ const SyntheticBody& model() {
 
 Vec3 vert(const SyntheticBody& b, int v) { return b.v_template.row(v).transpose(); }
 
-// The joint at the mirrored position (docs/SMPLX.md joint order).
+// The joint at the mirrored position (docs/METHOD.md section 12 joint order).
 int mirror_joint(int j) {
   static const int pairs[][2] = {{1, 2}, {4, 5}, {7, 8}, {10, 11}, {13, 14}, {16, 17}, {18, 19}, {20, 21}, {23, 24}};
   for (auto& pr : pairs) {
@@ -174,7 +174,7 @@ TEST(SyntheticModel, HumanProportions) {
   // Face towards +z: the nose is the front-most point of the head.
   EXPECT_GT(J(23, 0), 0);  // left eye at +x
   EXPECT_GT(J(23, 2), J(15, 2));
-  // Parents as in SMPLX.md.
+  // Parents as in docs/METHOD.md section 12.
   const std::vector<int> parents = {-1, 0,  0,  0,  1,  2,  3,  4,  5,  6,  7,  8,  9,  9,  9,  12, 13, 14, 16,
                                     17, 18, 19, 15, 15, 15, 20, 25, 26, 20, 28, 29, 20, 31, 32, 20, 34, 35, 20,
                                     37, 38, 21, 40, 41, 21, 43, 44, 21, 46, 47, 21, 49, 50, 21, 52, 53};
@@ -388,7 +388,7 @@ Mat3 rodrigues(const Vec3& r) {
   return Mat3::Identity() + std::sin(a) * K + (1 - std::cos(a)) * K * K;
 }
 
-// LBS with pose correctives, as docs/SMPLX.md describes (zero shape). pose: [55] axis-angles.
+// LBS with pose correctives, as docs/METHOD.md section 12 describes (zero shape). pose: [55] axis-angles.
 Eigen::MatrixXd lbs(const SyntheticBody& b, const std::vector<Vec3>& pose, bool correctives, std::vector<Mat4>* A_out = nullptr) {
   const int V = int(b.v_template.rows());
   std::vector<Mat3> R(55);

@@ -1,4 +1,4 @@
-// A trained avatar (METHOD.md sections 2-7): N semantic oriented points in template space with a
+// A trained avatar (docs/METHOD.md sections 2-7): N semantic oriented points in template space with a
 // part label and an appearance feature each, the two deformation networks, the frozen colour
 // decoder, and everything needed to pose it with a body model of the same layout.
 //

@@ -1,6 +1,6 @@
 // The body model's pose correctives carried to an avatar's points (TrainOptions::body_correctives,
 // beyond the paper): SMPL-X's posedirs, learned from thousands of scans, bulge the knees, hips and
-// elbows as they bend. The paper's avatar leaves them to DeltaNet (METHOD.md: "SMPL-X pose
+// elbows as they bend. The paper's avatar leaves them to DeltaNet (docs/METHOD.md section 2: "SMPL-X pose
 // correctives are not applied to the points"), which learns them only for the training poses:
 // in poses beyond them (bob's crouches, knees at 97 degrees after 32 in training) CD fell 2.47 ->
 // 2.24 mm when they were added (docs/BENCHMARKS.md "Body pose correctives"). With the option

@@ -12,7 +12,7 @@
 
 namespace spa::avatar {
 
-// DeltaNet's condition (METHOD.md section 3): body pose (21 joints x axis-angle) divided by pi,
+// DeltaNet's condition (docs/METHOD.md section 3): body pose (21 joints x axis-angle) divided by pi,
 // then the expression coefficients. returns [B, 63 + ne].
 torch::Tensor delta_condition(const body::SmplxParams& params);
 

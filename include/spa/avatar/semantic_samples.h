@@ -1,4 +1,4 @@
-// Semantic points (METHOD.md section 6, paper section 3.3): N fixed (face, barycentric) samples
+// Semantic points (docs/METHOD.md section 6, paper section 3.3): N fixed (face, barycentric) samples
 // on the body model's mesh with the part label of their face. The pairs depend only on the body
 // model and the seed (faces are drawn by their area on the rest template, not on a subject's
 // posed mesh), so every avatar trained with the same model shares one index order and one label

@@ -1,4 +1,4 @@
-// Linear blend skinning of oriented points from template space to pose space (METHOD.md section 2,
+// Linear blend skinning of oriented points from template space to pose space (docs/METHOD.md section 2,
 // paper eq. 6-7): T(x) = sum_i w_i(x) A_i(target) A_i(template)^-1, 55 bones.
 // Letters: B batch (target poses), N points, J bones.
 #pragma once

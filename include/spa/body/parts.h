@@ -1,4 +1,4 @@
-// The 8 semantic body parts of the paper (SMPLX.md "The 8 semantic parts"): part(v) = argmax over
+// The 8 semantic body parts of the paper (docs/METHOD.md section 12, "The 8 semantic parts"): part(v) = argmax over
 // parts of the summed LBS weights of that part's joints.
 #pragma once
 #include <array>
@@ -29,7 +29,7 @@ std::vector<int> face_vertex_ids(const MatXf& weights, const MatX3f& v_template,
 // A distinct display colour per part (RGB), for --color-parts and label renders.
 std::array<uint8_t, 3> part_color(int part);
 
-// SMPL-X joint names (SMPLX.md "Joints"), e.g. joint_name(20) = "left_wrist".
+// SMPL-X joint names (docs/METHOD.md section 12, "Joints"), e.g. joint_name(20) = "left_wrist".
 const char* joint_name(int j);
 // The mirror joint (left <-> right; centre joints map to themselves), for symmetry checks.
 int mirror_joint(int j);

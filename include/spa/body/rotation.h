@@ -4,7 +4,7 @@
 
 namespace spa::body {
 
-// Rodrigues' formula as SMPL-X computes it (SMPLX.md step 5): angle = |r + 1e-8|, axis = r / angle,
+// Rodrigues' formula as SMPL-X computes it (docs/METHOD.md section 12, step 5): angle = |r + 1e-8|, axis = r / angle,
 // so the gradient is finite at r = 0.
 // aa: [...,3] axis-angle (radians) -> [...,3,3] rotation matrices (same dtype and device).
 torch::Tensor axis_angle_to_matrix(const torch::Tensor& aa);

@@ -1,4 +1,4 @@
-// The SMPL-X model and forward pass of /work/shared/docs/SMPLX.md on Eigen, one body at a time,
+// The SMPL-X model and forward pass of docs/METHOD.md section 12 on Eigen, one body at a time,
 // without LibTorch: what the `spa` front runs for `model-info` and a one-frame `pose`, so those
 // commands never start LibTorch (issue #23). Same arrays, checks (smplx_check.h) and float32
 // arithmetic as SmplxModel; tests hold the two forward passes to 1e-5 m of each other.

@@ -1,5 +1,5 @@
 // The SMPL-X body model: loading (.npz / .pkl, v1.0 and v1.1 layouts, any V and F) and the
-// batched, differentiable LibTorch forward pass of /work/shared/docs/SMPLX.md.
+// batched, differentiable LibTorch forward pass of docs/METHOD.md section 12.
 // Letters: B batch, V vertices, F faces, J = 55 joints, L landmarks, nb / ne shape / expression
 // coefficients used, nh PCA hand coefficients.
 #pragma once

@@ -1,4 +1,4 @@
-// Process-wide settings that decide whether LibTorch is fast on our CPUs (docs/KERNELS.md):
+// Process-wide settings that decide whether LibTorch is fast on our CPUs (docs/METHOD.md section 13):
 // thread count, glibc allocator thresholds (big tensors must not be mmap'd and freed each step)
 // and OpenMP's wait policy.
 #pragma once

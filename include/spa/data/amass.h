@@ -1,4 +1,4 @@
-// AMASS / GRAB SMPL-X motion files (.npz; METHOD.md section 11): trans (T,3), root_orient (T,3),
+// AMASS / GRAB SMPL-X motion files (.npz; docs/METHOD.md section 11): trans (T,3), root_orient (T,3),
 // pose_body (T,63), pose_hand (T,90, ABSOLUTE: the hand mean is not subtracted), pose_jaw (T,3),
 // pose_eye (T,6), betas (nb,) or (T,nb), expression (T,ne) optional; or poses (T,165) instead of
 // the split keys. AMASS's world is Z-up; ours (and X-Humans') is Y-up.

@@ -1,4 +1,4 @@
-// Scan regions for the region-weighted losses (METHOD.md section 4, (ref) weights per region:
+// Scan regions for the region-weighted losses (docs/METHOD.md section 4, (ref) weights per region:
 // body, face, hands, eyes + mouth). A scan point takes the region of its nearest posed SMPL-X
 // vertex. Shapes: N points, V SMPL-X vertices.
 #pragma once

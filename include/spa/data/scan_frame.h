@@ -1,4 +1,4 @@
-// One training or test frame: a posed scan and its SMPL-X fit (METHOD.md sections 2, 11).
+// One training or test frame: a posed scan and its SMPL-X fit (docs/METHOD.md sections 2, 11).
 #pragma once
 #include <string>
 

@@ -1,4 +1,4 @@
-// X-Humans subjects (METHOD.md section 11): gender.txt, mean_shape_smplx.npy, train/ and test/
+// X-Humans subjects (docs/METHOD.md section 11): gender.txt, mean_shape_smplx.npy, train/ and test/
 // with one folder per take; per take meshes in meshes_pkl/ (+ atlas pickles), meshes_ply/ or
 // meshes_obj/ (+ MTL + JPEG atlas), and SMPL-X fits in SMPLX/mesh-fNNNNN_smplx.pkl. Meshes and
 // fits are matched by frame id (the NNNNN), never by sort order.

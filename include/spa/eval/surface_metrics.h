@@ -1,4 +1,4 @@
-// Surface metrics between a predicted and a ground-truth mesh (METHOD.md section 9, issue #8):
+// Surface metrics between a predicted and a ground-truth mesh (docs/METHOD.md section 9, issue #8):
 // CD and CD-MAX (point-to-surface distances, not squared, in mm), NC, volumetric IoU and, labelled
 // as such, the bounding-box IoU that the authors' code reports under the name "IoU". The protocol
 // (samples, seeds, masks) lives here; the figures are geometry/surface_distance.h's.

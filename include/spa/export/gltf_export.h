@@ -42,7 +42,7 @@ void write_glb(const fs::path& path, const RiggedMesh& rig, const SkeletalClip* 
 // faces, colours, dense weights [V,J] and rest joints from the node hierarchy.
 RiggedMesh read_glb(const fs::path& path);
 
-// The 55 SMPL-X joint names in model order (docs/SMPLX.md).
+// The 55 SMPL-X joint names in model order (docs/METHOD.md section 12).
 const std::vector<std::string>& smplx_joint_names();
 
 }  // namespace spa::exporter

@@ -1,4 +1,4 @@
-// Earth mover's distance assignment between two point sets (METHOD.md section 4, KERNELS.md):
+// Earth mover's distance assignment between two point sets (docs/METHOD.md sections 4 and 13):
 // a bijection phi with x[i] matched to y[phi[i]] that (nearly) minimises the mean distance.
 //
 // Three solvers behind one front end:

@@ -1,4 +1,4 @@
-// The one implementation of the surface comparison figures (METHOD.md section 9): Chamfer
+// The one implementation of the surface comparison figures (docs/METHOD.md section 9): Chamfer
 // distance (CD, mean of the two directions' mean distances, not squared, in mm), CD-MAX, normal
 // consistency (NC, mean |cos| between a sample's normal and its match's) and the IoUs. eval's
 // mesh metrics (eval::compare_meshes), the mesh benchmarks (compare_surfaces below) and the

@@ -1,4 +1,4 @@
-// Oriented point sampling on triangle surfaces (METHOD.md sections 4, 6, 9): the training losses
+// Oriented point sampling on triangle surfaces (docs/METHOD.md sections 4, 6, 9): the training losses
 // compare the deformed avatar points with N points sampled from each target scan, and the
 // surface metrics (eval, the mesh benchmarks) sample both meshes. The one area-weighted sampler
 // of the library. Shapes: N samples, V vertices, F faces.

@@ -1,4 +1,4 @@
-// Chamfer distance with Kaolin's semantics (KERNELS.md, METHOD.md section 4): squared
+// Chamfer distance with Kaolin's semantics (docs/METHOD.md sections 4 and 13): squared
 // nearest-neighbour distance, mean per direction, the direction weights applied after the means,
 // both directions summed (not halved), one value per batch item. Nearest neighbours come from the
 // KD-tree without gradient; the loss is ordinary tensor ops on the gathered points, so gradients
@@ -11,7 +11,7 @@ namespace spa::losses {
 // p1 [B,N,3], p2 [B,M,3] -> [B] = w1 * mean_i |p1_i - NN_p2(p1_i)|^2 + w2 * mean_j |p2_j - NN_p1(p2_j)|^2.
 torch::Tensor chamfer_distance(const torch::Tensor& p1, const torch::Tensor& p2, double w1 = 1, double w2 = 1);
 
-// Per-point weights, for the (ref) per-region weights of the scan points (METHOD.md section 4).
+// Per-point weights, for the (ref) per-region weights of the scan points (docs/METHOD.md section 4).
 struct ChamferOptions {
   double w1 = 1, w2 = 1;     // direction weights (after the means)
   torch::Tensor weights1;    // [B,N] optional: weight of each p1->p2 term

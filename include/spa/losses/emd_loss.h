@@ -1,4 +1,4 @@
-// EMD loss over an assignment (METHOD.md section 4, eq. 9): the mean cost of the pairs
+// EMD loss over an assignment (docs/METHOD.md section 4, eq. 10): the mean cost of the pairs
 // (x_i, y_phi(i)); (ref) uses squared distances. The assignment comes from
 // geometry::emd_assignment without gradient; the loss is differentiable in x (and y).
 // Letters: B batch, N points of x, M points of y.

@@ -1,4 +1,4 @@
-// Normal consistency over the EMD pairs (METHOD.md section 4, eq. 10): mean (1 - cos(n_x, n_y[phi])).
+// Normal consistency over the EMD pairs (docs/METHOD.md section 4, eq. 11): mean (1 - cos(n_x, n_y[phi])).
 #pragma once
 #include <torch/types.h>
 

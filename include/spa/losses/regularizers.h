@@ -1,4 +1,4 @@
-// Regularisers of METHOD.md section 4 (eq. 12): LBS weights at the SMPL-X vertices close to the
+// Regularisers of docs/METHOD.md section 4 (eq. 12): LBS weights at the SMPL-X vertices close to the
 // model's own weights, and small pose-dependent offsets.
 #pragma once
 #include <torch/types.h>

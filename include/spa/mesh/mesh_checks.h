@@ -1,5 +1,5 @@
 // Topology checks for triangle meshes, fast enough for 10^6 faces (Open3D's IsWatertight took
-// minutes on 340k faces, KERNELS.md). Shapes: V vertices, F faces.
+// minutes on 340k faces, docs/METHOD.md section 13). Shapes: V vertices, F faces.
 #pragma once
 #include <Eigen/Core>
 #include <cstdint>

@@ -1,5 +1,5 @@
 // Spectral Poisson indicator field from oriented points, after Shape As Points (Peng et al. 2021;
-// docs/KERNELS.md), reworked for CPUs:
+// docs/METHOD.md section 13), reworked for CPUs:
 //  - the grid is fitted tightly to the points with cubic voxels and FFT-friendly sizes (a standing
 //    body fills ~1/8 of its bounding cube, so this is ~5x fewer cells than SAP's r^3 cube);
 //  - normals are splatted trilinearly onto a staggered (MAC) grid and the divergence is taken in

@@ -1,4 +1,4 @@
-// Colour autoencoder (METHOD.md section 7, (ref) layout): encoder 3 -> 256 x4 -> 16, decoder
+// Colour autoencoder (docs/METHOD.md section 7, (ref) layout): encoder 3 -> 256 x4 -> 16, decoder
 // 16 -> 256 x4 -> 3 + sigmoid, weight norm and Softplus(100) as in the shared block, no
 // positional encoding. ~204 k parameters each at the defaults.
 #pragma once

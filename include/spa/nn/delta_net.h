@@ -1,4 +1,4 @@
-// DeltaNet f_d (METHOD.md section 3): pose-dependent offset and normal rotation of each template
+// DeltaNet f_d (docs/METHOD.md section 3): pose-dependent offset and normal rotation of each template
 // point. The condition (body pose 63 / pi, expression 10) goes through a linear encoder to 16
 // dims and is concatenated at layers 0 and 4; 8 x 512 hidden layers with the encoded input
 // skipped into layer 4. ~1.86 M parameters at the defaults. Letters: B batch, N points, C condition,

@@ -1,4 +1,4 @@
-// Hierarchical softmax over a kinematic tree (SNARF, extended to SMPL-X by X-Avatar; METHOD.md
+// Hierarchical softmax over a kinematic tree (SNARF, extended to SMPL-X by X-Avatar; docs/METHOD.md
 // section 3). Probability mass flows from the root down the tree: a joint j with one child c
 // keeps p_j (1 - sigmoid(z_c)) and passes p_j sigmoid(z_c); a joint with children C and gate g
 // passes p_j sigmoid(z_g) softmax(z_C) and keeps p_j (1 - sigmoid(z_g)). The root's gate is its

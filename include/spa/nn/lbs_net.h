@@ -1,4 +1,4 @@
-// LBSNet f_s (METHOD.md section 3): skinning weights of a template point. 5 x 128 hidden layers on
+// LBSNet f_s (docs/METHOD.md section 3): skinning weights of a template point. 5 x 128 hidden layers on
 // the encoded position, one logit per joint plus the tree's gates (59 for SMPL-X), multiplied by
 // the soft-blend factor 20, then the hierarchical softmax. ~78 k parameters at the defaults.
 #pragma once

@@ -1,4 +1,4 @@
-// The shared MLP block of METHOD.md section 3, laid out like the authors' ImplicitNetwork (SNARF /
+// The shared MLP block of docs/METHOD.md section 3, laid out like the authors' ImplicitNetwork (SNARF /
 // X-Avatar): input scaled, positional encoding, `depth` hidden layers of `width` with
 // Softplus(beta) between them, weight normalisation on every linear layer, a condition vector
 // concatenated at the input of the `cond_layers`, and at each skip layer the encoded input

@@ -1,4 +1,4 @@
-// Positional encoding of the shared MLP block (METHOD.md section 3, (ref)): x, then sin(2^k x),
+// Positional encoding of the shared MLP block (docs/METHOD.md section 3, (ref)): x, then sin(2^k x),
 // cos(2^k x) for k = 0..F-1, no pi factor. For 3-d input and F = 4: 3 + 3 * 2 * 4 = 27 dims.
 #pragma once
 #include <torch/types.h>

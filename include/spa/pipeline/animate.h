@@ -1,4 +1,4 @@
-// Animation (METHOD.md sections 7-8): per frame, pose the avatar's points, mesh them, colour the
+// Animation (docs/METHOD.md sections 7-8): per frame, pose the avatar's points, mesh them, colour the
 // mesh vertices from the posed points, write the mesh; frames are pipelined so that writing (and
 // rendering) one frame overlaps posing and meshing the next.
 #pragma once
@@ -22,7 +22,7 @@ struct AnimateOptions {
   std::string format = "ply";       // ply | obj (mesh files)
   bool write_points = false;        // also write the posed points (with labels) as PLY
   bool render = false;              // a PNG per frame and a contact sheet
-  int color_neighbours = 4;         // K of the inverse-distance colour aggregation (METHOD.md section 7)
+  int color_neighbours = 4;         // K of the inverse-distance colour aggregation (docs/METHOD.md section 7)
   // Drop the small mesh pieces that only stray_candidates support (mesh/stray_pieces.h): garment
   // and body are each one piece, so they are points posed off the surface (spectral mesher only).
   bool drop_strays = true;

@@ -1,4 +1,4 @@
-// Avatars as sets of components, so that a composed avatar (virtual try-on, METHOD.md section 10)
+// Avatars as sets of components, so that a composed avatar (virtual try-on, docs/METHOD.md section 10)
 // animates like any other: each component's points are posed by its geometry source's networks
 // and bone transforms, coloured by its appearance source's features and decoder, and the posed
 // sets are joined. A plain avatar is one component holding all its points.

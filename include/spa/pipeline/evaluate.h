@@ -1,4 +1,4 @@
-// Evaluation against ground-truth scans (METHOD.md section 9, paper section 4): for every frame of
+// Evaluation against ground-truth scans (docs/METHOD.md section 9, paper section 4): for every frame of
 // a split, animate the avatar, mesh it and compare with the scan (CD, CD-MAX, NC, volumetric IoU
 // and the authors' bounding-box IoU) over All / Hands / Face; plus two reference rows per frame:
 // the posed SMPL-X body alone (what the avatar must beat) and the scan's own points meshed by the

@@ -1,4 +1,4 @@
-// Smooth, plausible SMPL-X pose sequences for synthetic subjects (METHOD.md section 11): each
+// Smooth, plausible SMPL-X pose sequences for synthetic subjects (docs/METHOD.md section 11): each
 // take blends pose archetypes (walk, arm raise, squat, reach, jumping jack) driven by a cycle
 // phase, adds low-frequency sinusoids per joint, grasp-like finger curls, jaw motion, gaze and
 // expression, and clamps to joint limits. Randomised per take from the seed; test takes use
@@ -10,7 +10,7 @@
 
 namespace spa::synth {
 
-// One frame in SMPL-X joint order (SMPLX.md): axis-angle per joint.
+// One frame in SMPL-X joint order (docs/METHOD.md section 12): axis-angle per joint.
 struct PoseFrame {
   std::array<float, 3> global_orient{}, transl{};
   std::array<float, 63> body_pose{};  // joints 1..21

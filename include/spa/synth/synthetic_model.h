@@ -1,4 +1,4 @@
-// A synthetic body model in the SMPL-X file format (docs/SMPLX.md, "The synthetic body model"):
+// A synthetic body model in the SMPL-X file format (docs/METHOD.md section 12, "The synthetic body model"):
 // the licensed SMPLX_NEUTRAL.npz cannot be shipped, so the demo and every test run on this one.
 // The surface is a smooth union of rounded cones, ellipsoids and rounded boxes along a designed
 // 55-joint skeleton (Y up, face towards +Z, the body's left at +X, T-pose, palms down, ~1.7 m),

@@ -1,4 +1,4 @@
-// Synthetic scan subjects in the X-Humans layout (METHOD.md section 11), made from a body model
+// Synthetic scan subjects in the X-Humans layout (docs/METHOD.md section 11), made from a body model
 // file: `spa make-subject`. The loaders read them with the same code as the real data set.
 #pragma once
 #include <cstdint>

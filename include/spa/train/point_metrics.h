@@ -1,6 +1,6 @@
 // Point-level accuracy of posed avatar points against scans (the training issue's report figure;
 // meshed metrics live in eval/): Chamfer distance in mm (mean of the two directions' mean
-// nearest-neighbour distances, not squared, METHOD.md section 9) and normal consistency (mean
+// nearest-neighbour distances, not squared, docs/METHOD.md section 9) and normal consistency (mean
 // |cos| between a point's normal and its nearest neighbour's, both directions averaged).
 #pragma once
 #include <vector>

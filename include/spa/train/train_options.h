@@ -1,4 +1,4 @@
-// Training configuration (METHOD.md sections 4-7): presets tiny | demo | cpu | paper, a JSON
+// Training configuration (docs/METHOD.md sections 4-7): presets tiny | demo | cpu | paper, a JSON
 // form of every field, and merge-patch inheritance (preset, then a user file, then flags).
 // The resolved config is written next to every avatar so that a run can be reproduced.
 #pragma once
@@ -11,7 +11,7 @@
 
 namespace spa::train {
 
-// Loss weights and switches (METHOD.md section 4). Every term can be switched off to reproduce
+// Loss weights and switches (docs/METHOD.md section 4). Every term can be switched off to reproduce
 // the ablation of the paper's Table 3 (w/o chamfer, EMD, normal, reg).
 struct LossOptions {
   bool chamfer = true, emd = true, normal = true, lbs_reg = true, offset_reg = true;

@@ -1,4 +1,4 @@
-// Training an avatar end to end from a subject folder (METHOD.md sections 2-7):
+// Training an avatar end to end from a subject folder (docs/METHOD.md sections 2-7):
 //   stage 0     LBSNet pre-training toward the body model's skinning weights
 //   geometry    DeltaNet + LBSNet against each frame's scan (Chamfer, EMD, normal, regularisers),
 //               with the (ref) staged start for the first stage1_steps steps
