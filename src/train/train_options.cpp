@@ -109,9 +109,10 @@ TrainOptions TrainOptions::preset_options(const std::string& name) {
     o.appearance_points = 51200;
     o.checkpoint_every = 200;
   } else if (name == "cpu") {
-    // Measured end to end on the demo subject (docs/BENCHMARKS.md, "cpu preset") with MSN's EMD
-    // solver: 26 min on 2 cores (geometry 1.3-1.4 steps/s), test CD 1.07 mm vs 1.88 for `demo` and
-    // 9.08 for the body (session 4's mesher). With our auction (below) geometry runs 0.85 steps/s.
+    // First measured on the demo subject with MSN's EMD solver and 16,384 points (a87b3dc,
+    // docs/notes/presets-early.md): 26 min on 2 cores (geometry 1.3-1.4 steps/s), test CD 1.07 mm vs
+    // 1.88 for `demo` and 9.08 for the body. With our auction (below) geometry runs 0.85 steps/s;
+    // the preset's current figures: docs/BENCHMARKS.md "cpu preset".
     o.points = 8192;
     o.batch = 2;
     o.stage0_steps = 300;
@@ -140,13 +141,13 @@ TrainOptions TrainOptions::preset_options(const std::string& name) {
     o.hand_skinning = "auto";
     o.hand_offset_reg = 100;
     o.loss.ref_offset_reg = 10000;
-    // The body model's pose correctives under DeltaNet (avatar/body_correctives.h, session 17):
+    // The body model's pose correctives under DeltaNet (avatar/body_correctives.h, 0014a2a):
     // on the foreign subject, whose test poses bend the knees to 97 degrees against 32 in training,
     // CD 2.22-2.26 -> 2.16 mm, hands 0.78-0.80 -> 0.58 (its floor 0.57), face 1.13-1.36 -> 1.03,
     // NC unchanged (0.9702); alice unchanged (CD 1.01, NC 0.9851). BENCHMARKS "Hands".
     o.body_correctives = true;
     // EMD pairs longer than 5 cm (6 % of them at 9,258 points, where the median pair is 12 mm) out
-    // of the EMD and normal terms (session 19): a capture's holes and debris made the bijection
+    // of the EMD and normal terms (8bfe156): a capture's holes and debris made the bijection
     // carry mass across the body and DeltaNet followed. On the two subjects, 12 test frames: CD
     // 2.16 -> 1.70 and 1.01 -> 0.85 mm, NC 0.9702 -> 0.9737 and 0.9851 -> 0.9860 (BENCHMARKS
     // "EMD pairs across the body").

@@ -117,14 +117,14 @@ struct TrainOptions {
   // "fitted" (the harmonic weights, coupled as below, then fitted point by point to the training
   // scans: train/garment_skinning_fit.h), "harmonic" (the garment points at most garment_distance
   // + 1 cm from the body keep the diffused weights, the rest interpolate them along the garment)
-  // or "diffused" (every garment point the diffused weights; sessions 9-15):
+  // or "diffused" (every garment point the diffused weights; the first rule measured):
   // GarmentOptions::skinning. Fitted measured best on two skirt subjects (docs/BENCHMARKS.md
-  // "Garment points", session 20), harmonic before it.
+  // "Garment points", docs/notes/garment-points.md), harmonic before it.
   std::string garment_skinning = "fitted";
   // harmonic and fitted: how far the garment follows the limbs beneath it, the blend (1 - c) harmonic +
   // c diffused (train/garment_coupling.h). -1 fits c to the training scans before training; a value
   // in [0, 1] fixes it. 0 (the harmonic weights alone): fitting helped the demo preset on one skirt
-  // subject and did not at the cpu preset (docs/BENCHMARKS.md "Garment points", session 18).
+  // subject and did not at the cpu preset (docs/notes/garment-points.md).
   double garment_coupling = 0;
   // With garment points, body faces farther than garment_hide_distance (m) from the template scan
   // are hidden under the garment (hidden_body_faces) and get no body points: the budget goes to
