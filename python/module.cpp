@@ -1,5 +1,5 @@
 // The Python module `spa` (issue #19): `import spa` with PYTHONPATH=build/python, or after
-// `cmake --install build --component python`. README "Python" lists the API.
+// `cmake --install build --component python`. docs/guide/python.md lists the API.
 #include "bindings.h"
 #include "spa/core/log.h"
 #include "spa/core/runtime.h"

@@ -1,6 +1,6 @@
 // spa train --model MODEL.npz --subject DIR --out AVATAR [--preset tiny|demo|cpu|paper]
 //           [--config FILE.json] [--resume] [--seed N] [--threads N] [--stop-after N] [--eval-test]
-//           [--dist] [--dist-timeout SECONDS]   (data parallel; see README "Training on several processes")
+//           [--dist] [--dist-timeout SECONDS]   (data parallel; see docs/guide/distributed.md)
 #include <fmt/ranges.h>
 
 #include "spa/body/smplx_model.h"
