@@ -15,6 +15,8 @@ if(CMAKE_SOURCE_DIR STREQUAL CMAKE_CURRENT_SOURCE_DIR)
   find_package(ZLIB REQUIRED)
   find_package(fmt REQUIRED)
   find_package(spdlog REQUIRED)
+  find_package(PkgConfig REQUIRED)
+  pkg_check_modules(SPA_LIBDEFLATE REQUIRED IMPORTED_TARGET libdeflate)  # npz reading, as in the main project
   find_path(STB_INCLUDE_DIR stb_image.h PATH_SUFFIXES stb REQUIRED)
   set(SPA_ROOT ${CMAKE_CURRENT_SOURCE_DIR}/..)
 else()
