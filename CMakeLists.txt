@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.22)
-project(spa VERSION 0.1.0 LANGUAGES CXX)
+project(spa VERSION 0.2.0 LANGUAGES CXX)  # the one place: spa --version, spa.__version__, avatar.json, glTF generator
 
 # Semantic-Preserved Point-based Human Avatar: core library + CLI + tests + benchmarks.
 set(CMAKE_CXX_STANDARD 17)
