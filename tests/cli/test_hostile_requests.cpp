@@ -5,10 +5,8 @@
 // gets a 4xx (or a 503, or a closed connection), no answer ever carries a byte from outside the
 // roots, every answer carries nosniff and a Content-Security-Policy, and the server still
 // answers the legitimate request afterwards.
-#include <arpa/inet.h>
 #include <fmt/format.h>
 #include <gtest/gtest.h>
-#include <netinet/in.h>
 #include <poll.h>
 #include <sys/socket.h>
 #include <unistd.h>
@@ -19,6 +17,7 @@
 #include <thread>
 
 #include "../../apps/cli/static_server.h"
+#include "loopback_client.h"
 #include "test_util.h"
 
 namespace fs = std::filesystem;
@@ -27,16 +26,6 @@ using Clock = std::chrono::steady_clock;
 namespace {
 
 constexpr const char* kSecret = "SPA-SECRET-OUTSIDE-THE-ROOT";
-
-int connect_to(int port) {
-  const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
-  sockaddr_in addr{};
-  addr.sin_family = AF_INET;
-  addr.sin_port = htons(static_cast<uint16_t>(port));
-  addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  EXPECT_EQ(::connect(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr), 0);
-  return fd;
-}
 
 // Reads until the server closes, or `limit` passes (then returns what came).
 std::string read_all(int fd, std::chrono::seconds limit = std::chrono::seconds(20)) {
@@ -55,7 +44,7 @@ std::string read_all(int fd, std::chrono::seconds limit = std::chrono::seconds(2
 }
 
 std::string round_trip(int port, const std::string& request) {
-  const int fd = connect_to(port);
+  const int fd = spa::test::connect_loopback(port);
   for (size_t at = 0; at < request.size();) {
     const ssize_t n = ::send(fd, request.data() + at, request.size() - at, MSG_NOSIGNAL);
     if (n <= 0) break;  // the server may close early on an oversized request: that is an answer too
@@ -223,7 +212,7 @@ TEST(HostileRequests, ARequestThatNeverEndsIsCutOff) {
   Running r(s, test_options());
   const int port = r.server.port();
   const std::string host = fmt::format("Host: 127.0.0.1:{}\r\n", port);
-  const int slow = connect_to(port);
+  const int slow = spa::test::connect_loopback(port);
   const std::string start = "GET / HTTP/1.1\r\n" + host + "X-Slow: ";
   ::send(slow, start.data(), start.size(), MSG_NOSIGNAL);
   bool cut_off = false;
@@ -253,7 +242,7 @@ TEST(HostileRequests, AFloodOfIdleConnectionsIsBounded) {
   Running r(s, o);
   const int port = r.server.port();
   std::vector<int> idle;
-  for (size_t i = 0; i < o.max_connections + 10; ++i) idle.push_back(connect_to(port));
+  for (size_t i = 0; i < o.max_connections + 10; ++i) idle.push_back(spa::test::connect_loopback(port));
   int refused = 0;
   for (size_t i = o.max_connections; i < idle.size(); ++i) {
     const std::string answer = read_all(idle[i], std::chrono::seconds(10));

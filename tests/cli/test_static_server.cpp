@@ -2,10 +2,8 @@
 // arrives whole even when the client sends bytes the server never reads (a plain close() would
 // answer those with a reset and the client would lose the response's tail), HEAD has no body,
 // missing files and paths out of the folder are 404. The attacks: test_hostile_requests.cpp.
-#include <arpa/inet.h>
 #include <fmt/format.h>
 #include <gtest/gtest.h>
-#include <netinet/in.h>
 #include <sys/socket.h>
 #include <unistd.h>
 
@@ -16,18 +14,14 @@
 #include <thread>
 
 #include "../../apps/cli/static_server.h"
+#include "loopback_client.h"
 #include "test_util.h"
 
 namespace {
 
 // Sends `request`, then `late` after 100 ms, then reads everything until the server closes.
 std::string fetch(int port, const std::string& request, const std::string& late = "") {
-  const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
-  sockaddr_in addr{};
-  addr.sin_family = AF_INET;
-  addr.sin_port = htons(static_cast<uint16_t>(port));
-  addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  EXPECT_EQ(::connect(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr), 0);
+  const int fd = spa::test::connect_loopback(port);
   ::send(fd, request.data(), request.size(), MSG_NOSIGNAL);
   if (!late.empty()) {
     std::this_thread::sleep_for(std::chrono::milliseconds(100));
