@@ -102,7 +102,9 @@ int bench_data(const Args& args) {
     model = body::SmplxModel::load(model_path);
   }
   const fs::path root = fs::path(work) / "subject";
-  fs::remove_all(root);
+  // An earlier run's subject is the benchmark's own (subject.json in it); nothing else is removed.
+  if (require_new_or_empty_output_dir(root, true, "spa bench data", {"subject.json"}))
+    remove_output_dir(root, "spa bench data", {"subject.json"});
   synth::SubjectOptions so;
   so.train_takes = 1, so.test_takes = 0, so.frames = 1, so.faces = faces, so.formats = "pkl,ply,obj";
   const double make_s = time_it([&] { synth::make_subject(model, model_path, root, so); }, 1, false).median_s;

@@ -44,7 +44,9 @@ std::string shell_quote(const std::string& s) {
 // all-reduce cost from rank 0's "geometry: N all-reduces" line.
 DistRun run_ranks(const fs::path& exe, int ranks, const fs::path& model, const fs::path& subject, const fs::path& out,
                   const std::string& preset, const fs::path& config, int warmup) {
-  fs::remove_all(out);
+  // An earlier run's avatar is the benchmark's own (spa train's files in it); nothing else is removed.
+  const std::vector<std::string> own = {"avatar.json", "train_config.json", "checkpoint.pt"};
+  if (require_new_or_empty_output_dir(out, true, "spa bench dist", own)) remove_output_dir(out, "spa bench dist", own);
   const fs::path log_path = out.string() + ".log";
   std::string cmd = shell_quote(exe.string()) + " launch --nproc " + std::to_string(ranks) + " -- train --model " +
                     shell_quote(model.string()) + " --subject " + shell_quote(subject.string()) + " --out " +
@@ -105,7 +107,8 @@ int bench_dist(const Args& args) {
   const fs::path model_path = fs::path(work) / "model.npz", subject = fs::path(work) / "subject";
   io::write_npz(model_path, synth::make_synthetic_model({}));
   const auto model = body::SmplxModel::load(model_path);
-  fs::remove_all(subject);
+  if (require_new_or_empty_output_dir(subject, true, "spa bench dist", {"subject.json"}))
+    remove_output_dir(subject, "spa bench dist", {"subject.json"});
   synth::SubjectOptions so;
   so.preset = "clothed";
   so.train_takes = 1, so.test_takes = 1, so.frames = frames, so.test_frames = 1;

@@ -86,6 +86,16 @@ int bench_paper(const Args& args) {
   cli::apply_common_options(common);
   if (quick) preset = "tiny";
   if (ablation_preset.empty() || quick) ablation_preset = preset;
+  {
+    // The working folder is reused (each step is skipped when its output exists), but only one
+    // this benchmark made (model.npz, its first file, in it) or a new or empty one.
+    std::error_code ec;
+    SPA_CHECK(!fs::exists(out, ec) || (fs::is_directory(out, ec) && fs::is_empty(out, ec)) ||
+                  fs::exists(out / "model.npz", ec),
+              "spa bench paper: output folder '{}' is not empty and is not an earlier spa bench paper folder (no "
+              "model.npz); choose a new or empty --out (there is no --force)",
+              out.string());
+  }
   ensure_writable_dir(out);
 
   const std::string o = out.string(), model = o + "/model.npz";
@@ -149,6 +159,7 @@ int bench_paper(const Args& args) {
         req.subject = subj;
         req.out = av;
         req.model_path = model;
+        req.resume = holds_own_output(av, train::train_output_files());  // an interrupted earlier run
         log::info("bench paper: training preset '{}' (seed {}) on {} -> {}", options.preset, options.seed, subj, av);
         const auto result = train::train_avatar(body_model, req, options);
         SPA_CHECK(result.completed, "bench paper: training {} stopped after {} of {} steps", av, result.steps_done,

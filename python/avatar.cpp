@@ -141,7 +141,7 @@ std::vector<int> part_ids(const py::object& parts, const std::string& what) {
 }
 
 std::unique_ptr<Avatar> compose(const Avatar& base, const py::object& donor_obj, const py::object& parts,
-                                const std::string& mode, const py::object& out_obj) {
+                                const std::string& mode, const py::object& out_obj, bool force) {
   pipeline::ComposeMode cm;
   try {
     cm = pipeline::parse_compose_mode(mode);
@@ -160,7 +160,7 @@ std::unique_ptr<Avatar> compose(const Avatar& base, const py::object& donor_obj,
     dir = to_path(out_obj, "spa.Avatar.compose out", false);
   }
   py::gil_scoped_release release;
-  pipeline::compose_avatars(base.avatar.root, donor, ids, cm, dir);
+  pipeline::compose_avatars(base.avatar.root, donor, ids, cm, dir, force);
   out->avatar = pipeline::load_avatar_any(dir);
   const auto fingerprint = avatar::BodyFingerprint::of(*base.model);
   for (const auto& c : out->avatar.components) c.geometry->body.check_matches(fingerprint, dir.string());
@@ -187,10 +187,12 @@ template pose.)")
            "One posed mesh as `spa animate` writes it: (V (n, 3) float32, F (m, 3) int64, colours (n, 3) uint8). "
            "params must have one row.")
       .def("compose", &compose, py::arg("donor"), py::arg("parts"), py::arg("mode") = "texture",
-           py::arg("out") = py::none(),
+           py::arg("out") = py::none(), py::arg("force") = false,
            "Virtual try-on: this avatar with `parts` (names such as 'head,left_hand', a list of names or part ids) "
            "taken from donor (an Avatar or folder); mode 'texture' (appearance only) or 'points'. Written to out "
-           "(a folder), or to a temporary folder removed with the returned Avatar.")
+           "(a new or empty folder; force=True replaces an earlier composed avatar there, a folder with "
+           "composition.json, and still refuses any other), or to a temporary folder removed with the returned "
+           "Avatar.")
       .def_property_readonly("root", [](const Avatar& a) { return a.avatar.root.string(); })
       .def_property_readonly("composed", [](const Avatar& a) { return a.avatar.composed(); })
       .def_property_readonly("num_points", [](const Avatar& a) { return a.avatar.num_points(); })

@@ -42,7 +42,7 @@ train::TrainOptions resolve_options(const py::object& preset_obj, const py::obje
 
 py::dict train_avatar(const py::object& model_obj, const py::object& subject_obj, const py::object& out_obj,
                       const py::object& preset, const py::object& config, const py::object& progress,
-                      const py::object& seed, bool resume, const py::object& stop_after) {
+                      const py::object& seed, bool resume, const py::object& stop_after, bool force) {
   auto options = resolve_options(preset, config);
   if (!seed.is_none()) {
     const auto s = seed.cast<int64_t>();
@@ -57,6 +57,7 @@ py::dict train_avatar(const py::object& model_obj, const py::object& subject_obj
   req.subject = to_path(subject_obj, "spa.train subject", true);
   req.out = to_path(out_obj, "spa.train out", false);
   req.resume = resume;
+  req.force = force;
   std::shared_ptr<const body::SmplxModel> owned;
   const body::SmplxModel* model = nullptr;
   if (py::isinstance<BodyModel>(model_obj)) {
@@ -120,10 +121,12 @@ py::dict train_avatar(const py::object& model_obj, const py::object& subject_obj
 void bind_train(py::module_& m) {
   m.def("train", &train_avatar, py::arg("model"), py::arg("subject"), py::arg("out"), py::arg("preset") = py::none(),
         py::arg("config") = py::none(), py::arg("progress") = py::none(), py::arg("seed") = py::none(),
-        py::arg("resume") = false, py::arg("stop_after") = py::none(),
+        py::arg("resume") = false, py::arg("stop_after") = py::none(), py::arg("force") = false,
         R"(Trains an avatar from a subject folder, as `spa train` (the same avatar for the same seed).
 
-model: a BodyModel or a model file; out: the avatar folder. preset: tiny | demo | cpu | paper
+model: a BodyModel or a model file; out: the avatar folder, new or empty (a non-empty one is
+refused; force=True replaces an earlier spa train output there, a folder with avatar.json,
+train_config.json or checkpoint.pt, removed whole). preset: tiny | demo | cpu | paper
 (default: the config's "preset", else cpu); config: a dict or JSON file patched over the preset
 (train_config.json's keys). progress(info) is called after every step with {'stage', 'step',
 'stage_steps', 'done', 'total', 'loss': {term: value}}; returning False stops the run.

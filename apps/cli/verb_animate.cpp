@@ -5,6 +5,7 @@
 #include "spa/cli/cli_util.h"
 #include "spa/cli/verbs.h"
 #include "spa/core/error.h"
+#include "spa/core/fs.h"
 #include "spa/core/log.h"
 #include "spa/dist/process_group.h"
 #include "spa/pipeline/animate.h"
@@ -21,13 +22,16 @@ int verb_animate(const Args& args) {
   fs::path avatar_dir, motion, out, model_path;
   std::string mesher = "spectral", frames, format = "ply", export_format, topology = "remesh";
   int depth = 9, resolution = 0, keyframes = 1;
-  bool points = false, render = false, keep_strays = false;
+  bool points = false, render = false, keep_strays = false, force = false;
   double trim = 0;
   CommonOptions common;
   DistOptions dist_options;
   app.add_option("--avatar", avatar_dir, "Avatar folder (spa train or spa compose output)")->required();
   app.add_option("--motion", motion, "Motion source: take folder, AMASS .npz or params file");
-  app.add_option("--out", out, "Output folder")->required();
+  app.add_option("--out", out, "Output folder: a new or empty folder")->required();
+  app.add_flag("--force", force,
+               "Replace OUT if it is an earlier spa animate output (a folder with animate.json or DONE): the whole "
+               "folder, once the avatar is read; any other non-empty folder is still refused");
   app.add_option("--model", model_path, "SMPL-X model file (default: the one the avatar was trained with)");
   app.add_option("--mesher", mesher, "Mesher: spectral (ours) or open3d (screened Poisson)")->capture_default_str();
   app.add_option("--depth", depth, "open3d: octree depth")->capture_default_str();
@@ -54,6 +58,9 @@ int verb_animate(const Args& args) {
   add_common_options(app, common);
   if (auto rc = parse_args(app, args)) return *rc;
   apply_common_options(common);
+  // Every rank checks --out before the group forms, so none has written to it yet.
+  const std::vector<std::string> own = {"animate.json", "DONE"};
+  const bool replace = require_new_or_empty_output_dir(out, force, "spa animate", own);
   // Several processes (issue #17): each writes a contiguous block of the frames; rank 0 writes
   // the exported files and, once every rank is done, the contact sheet, animate.json and DONE.
   const auto group = join_dist_group(dist_options, common);
@@ -67,6 +74,8 @@ int verb_animate(const Args& args) {
             "--motion is required (unless only --export glb, the rig without a clip, is asked for)");
   const auto avatar = pipeline::load_avatar_any(avatar_dir);
   const auto model = avatar.load_body_model(model_path);
+  if (replace && lead) remove_output_dir(out, "spa animate", own);
+  if (force && sharded) group->barrier("animate: the earlier output removed");  // same flag on every rank
   ensure_writable_dir(out);
   if (motion.empty()) {
     if (!lead) return 0;

@@ -2,7 +2,9 @@
 // so that it exercises exactly the user-facing code: body model -> two clothed subjects -> trained
 // avatars -> animation of a test take, virtual try-on, renders, evaluation -> one-page report
 // (report.md, and report.html with the web viewer embedded: demo_report.h).
-// Every step is skipped when its output exists (a rerun resumes), unless --fresh.
+// Every step is skipped when its output exists (a rerun resumes), unless --fresh. The demo works
+// only in a new or empty folder or one it made before (demo.json): it removes its own step
+// folders there, and nothing else.
 #include <chrono>
 #include <cstdio>
 
@@ -11,6 +13,7 @@
 #include "spa/cli/verbs.h"
 #include "spa/core/error.h"
 #include "spa/core/fs.h"
+#include "spa/core/json.h"
 #include "spa/core/log.h"
 #include "spa/core/progress.h"
 #include "demo_report.h"
@@ -45,13 +48,28 @@ int verb_demo(const Args& args) {
   std::string preset = "demo";
   bool fresh = false;
   CommonOptions common;
-  app.add_option("--out", out, "Output folder")->capture_default_str();
+  app.add_option("--out", out,
+                 "Output folder: a new or empty folder, or one an earlier spa demo made (with demo.json), whose "
+                 "finished steps are reused; any other non-empty folder is refused (there is no --force)")
+      ->capture_default_str();
   app.add_option("--preset", preset, "Training preset of both avatars: tiny | demo | cpu | paper")->capture_default_str();
-  app.add_flag("--fresh", fresh, "Redo every step, even those whose outputs exist");
+  app.add_flag("--fresh", fresh,
+               "Redo every step, even those whose outputs exist (removes the demo's own step folders: subjects/, "
+               "avatars/, animation/, eval/ as each step comes)");
   add_common_options(app, common);
   if (auto rc = parse_args(app, args)) return *rc;
   apply_common_options(common);
+  {
+    // model/synthetic_smplx.npz: a folder of a spa demo from before demo.json.
+    std::error_code ec;
+    const bool fresh_dir = !fs::exists(out, ec) || (fs::is_directory(out, ec) && fs::is_empty(out, ec));
+    SPA_CHECK(fresh_dir || fs::exists(out / "demo.json", ec) || fs::exists(out / "model/synthetic_smplx.npz", ec),
+              "spa demo: output folder '{}' is not empty and is not a spa demo folder (no demo.json); choose a new or "
+              "empty folder (spa demo reuses only its own folders and has no --force)",
+              out.string());
+  }
   ensure_writable_dir(out);
+  write_json_file(out / "demo.json", Json{{"format", "spa-demo"}, {"preset", preset}});
 
   const std::string o = out.string();
   const std::string model = o + "/model/synthetic_smplx.npz";
@@ -109,16 +127,21 @@ int verb_demo(const Args& args) {
       log::info("[demo {}/{}] {}: reusing {}", i + 1, steps.size(), s.title, s.output.string());
       continue;
     }
-    log::info("[demo {}/{}] {}: spa {}", i + 1, steps.size(), s.title, join(s.args));
-    const auto t0 = std::chrono::steady_clock::now();
-    if (fresh) {
-      // A step that stopped half-way leaves its folder; --fresh means redo, not resume.
-      for (const std::string& dir : {av_alice, av_bob, av_tryon, anim, anim_tryon})
-        if (s.output.string().rfind(dir + "/", 0) == 0) fs::remove_all(dir, ec);
+    std::vector<std::string> step_args = s.args;
+    // The verbs write only into new or empty folders. A step folder here is the demo's own: one a
+    // step left half-way (training resumes from its checkpoint), or with --fresh a finished one.
+    for (const std::string& dir : {alice, bob, av_alice, av_bob, av_tryon, anim, anim_tryon, o + "/eval/alice"}) {
+      if (s.output.string().rfind(dir + "/", 0) != 0 || !fs::exists(dir, ec)) continue;
+      if (!fresh && step_args[0] == "train" && fs::exists(fs::path(dir) / "checkpoint.pt", ec))
+        step_args.push_back("--resume");
+      else
+        fs::remove_all(dir, ec);
     }
-    const int rc = run_cli(s.args);
+    log::info("[demo {}/{}] {}: spa {}", i + 1, steps.size(), s.title, join(step_args));
+    const auto t0 = std::chrono::steady_clock::now();
+    const int rc = run_cli(step_args);
     SPA_CHECK(rc == 0, "demo step {} ('{}') failed with exit code {}; command: spa {}", i + 1, s.title, rc,
-              join(s.args));
+              join(step_args));
     log::info("[demo {}/{}] done in {}", i + 1, steps.size(), format_duration(seconds_since(t0)));
   }
 

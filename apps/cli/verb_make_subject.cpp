@@ -2,6 +2,7 @@
 #include "spa/body/smplx_model.h"
 #include "spa/cli/cli_util.h"
 #include "spa/cli/verbs.h"
+#include "spa/core/fs.h"
 #include "spa/synth/synthetic_subject.h"
 
 namespace spa::cli {
@@ -14,7 +15,11 @@ int verb_make_subject(const Args& args) {
   synth::SubjectOptions o;
   CommonOptions common;
   app.add_option("--model", model_path, "SMPL-X model file (.npz or .pkl), e.g. from spa make-body-model")->required();
-  app.add_option("--out", out, "output subject folder")->required();
+  bool force = false;
+  app.add_option("--out", out, "output subject folder: a new or empty folder")->required();
+  app.add_flag("--force", force,
+               "replace OUT if it is an earlier spa make-subject output (a folder with subject.json): the whole "
+               "folder; any other non-empty folder (a real X-Humans subject, say) is still refused");
   app.add_option("--preset", o.preset,
                  "clothed (shirt, trousers, shoes), clothed-loose (shirt, skirt, hair) or minimal (the posed body, "
                  "GRAB-like; also writes amass/ npz sequences)")
@@ -42,7 +47,10 @@ int verb_make_subject(const Args& args) {
   add_common_options(app, common);
   if (auto rc = parse_args(app, args)) return *rc;
   apply_common_options(common);
+  const std::vector<std::string> own = {"subject.json"};
+  const bool replace = require_new_or_empty_output_dir(out, force, "spa make-subject", own);
   const body::SmplxModel model = body::SmplxModel::load(model_path);
+  if (replace) remove_output_dir(out, "spa make-subject", own);
   synth::make_subject(model, model_path, out, o);
   return 0;
 }

@@ -49,16 +49,21 @@ int verb_pose(const Args& args) {
                "in this one process, in batches.",
                "spa pose"};
   fs::path model_path, params_path, out, joints_out;
-  bool no_correctives = false, flat_hand_mean = false, color_parts = false;
+  bool no_correctives = false, flat_hand_mean = false, color_parts = false, force = false;
   std::string frames;
   int64_t batch = 32;
   app.add_option("--model", model_path, "SMPL-X model file (.npz / .pkl)")->required();
   app.add_option("--params", params_path,
                  "SMPL-X params (.json / .pkl / .npz), or a sequence: AMASS / GRAB .npz, or a folder of params files")
       ->required();
-  app.add_option("--out", out, "Output mesh (.ply / .obj); for a sequence a folder, one FRAME.ply per frame")
+  app.add_option("--out", out,
+                 "Output mesh (.ply / .obj, replaced atomically); for a sequence a new or empty folder, one FRAME.ply "
+                 "per frame")
       ->required();
   app.add_option("--joints", joints_out, "Also write the posed joints as a PLY point cloud (a folder for a sequence)");
+  app.add_flag("--force", force,
+               "sequence: write into non-empty --out / --joints folders (files of the same names are overwritten, "
+               "nothing is removed)");
   app.add_flag("--no-correctives", no_correctives, "Skip the pose-corrective blend shapes");
   app.add_flag("--flat-hand-mean", flat_hand_mean, "Hand poses are absolute (do not add the hand mean)");
   app.add_flag("--color-parts", color_parts, "Colour vertices by their semantic part");
@@ -74,6 +79,10 @@ int verb_pose(const Args& args) {
   const bool sequence = pipeline::is_motion_sequence(params_path);
   body::ParamArrays single;
   if (!sequence) single = body::read_param_arrays(params_path);
+  if (sequence) {
+    require_new_or_empty_output_dir(out, force, "spa pose");
+    if (!joints_out.empty()) require_new_or_empty_output_dir(joints_out, force, "spa pose --joints");
+  }
   const auto model = body::SmplxModel::load(model_path);
   body::SmplxForwardOptions fo;
   fo.pose_correctives = !no_correctives;

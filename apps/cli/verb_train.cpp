@@ -1,5 +1,5 @@
 // spa train --model MODEL.npz --subject DIR --out AVATAR [--preset tiny|demo|cpu|paper]
-//           [--config FILE.json] [--resume] [--seed N] [--threads N] [--stop-after N] [--eval-test]
+//           [--config FILE.json] [--resume | --force] [--seed N] [--threads N] [--stop-after N] [--eval-test]
 //           [--dist] [--dist-timeout SECONDS]   (data parallel; see docs/guide/distributed.md)
 #include <fmt/ranges.h>
 
@@ -20,18 +20,22 @@ int verb_train(const Args& args) {
                "avatar.npz, train_config.json, train_log.csv, loss_curve.png.",
                "spa train"};
   std::string model_path, subject, out, preset, config_path;
-  bool resume = false, eval_test = false;
+  bool resume = false, force = false, eval_test = false;
   DistOptions dist_options;
   int64_t seed = -1, stop_after = -1;
   int eval_frames = 0;
   CommonOptions common;
   app.add_option("--model", model_path, "SMPL-X model file (.npz / .pkl)")->required();
   app.add_option("--subject", subject, "subject folder in the X-Humans layout")->required();
-  app.add_option("--out", out, "output avatar folder")->required();
+  app.add_option("--out", out, "output avatar folder: a new or empty folder (or an earlier run's, with --resume)")
+      ->required();
   app.add_option("--preset", preset, fmt::format("training preset: {} (default cpu, or the config's)",
                                                  fmt::join(train::TrainOptions::preset_names(), " | ")));
   app.add_option("--config", config_path, "JSON config patched over the preset (keys of train_config.json)");
   app.add_flag("--resume", resume, "continue from AVATAR/checkpoint.pt (same preset and config)");
+  app.add_flag("--force", force,
+               "replace AVATAR if spa train wrote it (avatar.json, train_config.json or checkpoint.pt in it): the "
+               "whole folder is removed once the inputs are read; any other non-empty folder is still refused");
   app.add_option("--seed", seed, "random seed (default 0, or the config's)");
   app.add_option("--stop-after", stop_after, "stop after this many steps in total, as if interrupted (testing)");
   app.add_flag("--eval-test", eval_test, "afterwards, report point CD / NC on the test split (and of the body alone)");
@@ -56,6 +60,7 @@ int verb_train(const Args& args) {
   req.out = out;
   req.model_path = model_path;
   req.resume = resume;
+  req.force = force;
   req.group = group;
   log::info("training preset '{}' (seed {}) on {} -> {}", options.preset, options.seed, subject, out);
   auto result = train::train_avatar(model, req, options);

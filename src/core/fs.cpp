@@ -2,11 +2,13 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cstdio>
 #include <fstream>
 
 #include "spa/core/error.h"
+#include "spa/core/log.h"
 
 namespace spa {
 
@@ -68,6 +70,68 @@ void ensure_writable_dir(const fs::path& dir) {
     SPA_CHECK(out.good(), "output folder '{}' is not writable", dir.string());
   }
   fs::remove(probe, ec);
+}
+
+namespace {
+
+// "a", "a or b", "a, b or c"
+std::string one_of(const std::vector<std::string>& names) {
+  std::string s;
+  for (size_t i = 0; i < names.size(); ++i) s += (i == 0 ? "" : i + 1 == names.size() ? " or " : ", ") + names[i];
+  return s;
+}
+
+}  // namespace
+
+bool holds_own_output(const fs::path& dir, const std::vector<std::string>& own) {
+  std::error_code ec;
+  for (const auto& f : own)
+    if (fs::exists(dir / f, ec)) return true;
+  return false;
+}
+
+bool require_new_or_empty_output_dir(const fs::path& dir, bool force, std::string_view verb,
+                                     const std::vector<std::string>& own) {
+  std::error_code ec;
+  const auto status = fs::status(dir, ec);
+  if (!fs::exists(status)) return false;
+  SPA_CHECK(fs::is_directory(status), "{}: output '{}' exists and is not a folder; choose a new or empty folder",
+            verb, dir.string());
+  if (fs::directory_iterator(dir, ec) == fs::directory_iterator() && !ec) return false;
+  SPA_CHECK(!ec, "{}: cannot read output folder '{}': {}", verb, dir.string(), ec.message());
+  if (own.empty()) {
+    SPA_CHECK(force,
+              "{}: output folder '{}' is not empty; choose a new or empty folder, or pass --force to write into it "
+              "(files of the same names are overwritten, nothing is removed)",
+              verb, dir.string());
+    return false;
+  }
+  SPA_CHECK(force,
+            "{}: output folder '{}' is not empty; choose a new or empty folder, or pass --force to replace an earlier "
+            "{} output (a folder with {})",
+            verb, dir.string(), verb, one_of(own));
+  SPA_CHECK(holds_own_output(dir, own),
+            "{} --force: output folder '{}' is not empty and is not an earlier {} output (no {} in it); --force "
+            "replaces only those: choose a new or empty folder",
+            verb, dir.string(), verb, one_of(own));
+  return true;
+}
+
+void remove_output_dir(const fs::path& dir, std::string_view verb, const std::vector<std::string>& own) {
+  SPA_CHECK(!own.empty() && holds_own_output(dir, own), "{}: will not remove '{}': it is not an earlier {} output",
+            verb, dir.string(), verb);
+  std::error_code ec;
+  fs::path target = fs::weakly_canonical(fs::absolute(dir), ec);
+  if (target.filename().empty()) target = target.parent_path();  // "out/"
+  SPA_CHECK(!ec, "{}: cannot resolve output folder '{}': {}", verb, dir.string(), ec.message());
+  const fs::path cwd = fs::current_path(ec);
+  const auto [end, _] = std::mismatch(target.begin(), target.end(), cwd.begin(), cwd.end());
+  SPA_CHECK(!ec && end != target.end() && target != target.root_path(),
+            "{}: will not replace '{}': it is the current folder or holds it; choose another output folder", verb,
+            dir.string());
+  fs::remove_all(dir, ec);
+  SPA_CHECK(!ec, "{}: cannot remove the earlier output '{}': {}", verb, dir.string(), ec.message());
+  log::info("{}: replaced the earlier output '{}' (--force)", verb, dir.string());
 }
 
 }  // namespace spa

@@ -1,8 +1,11 @@
 #include "spa/pipeline/composite_avatar.h"
 
+#include <unistd.h>
+
 #include "spa/avatar/pose_avatar.h"
 #include "spa/body/parts.h"
 #include "spa/core/error.h"
+#include "spa/core/fs.h"
 #include "spa/core/log.h"
 #include "spa/core/torch_eigen.h"
 
@@ -85,7 +88,8 @@ CompositeAvatar load_avatar_any(const fs::path& dir) {
 }
 
 void compose_avatars(const fs::path& base_dir, const fs::path& donor_dir, const std::vector<int>& parts,
-                     ComposeMode mode, const fs::path& out) {
+                     ComposeMode mode, const fs::path& out, bool force) {
+  const bool replace = require_new_or_empty_output_dir(out, force, "spa compose", composed_avatar_files());
   SPA_CHECK(!parts.empty(), "compose: no parts given; valid parts: {}", [] {
     std::string s;
     for (int p = 0; p < body::kNumParts; ++p) s += (p ? ", " : "") + std::string(body::part_name(p));
@@ -108,9 +112,21 @@ void compose_avatars(const fs::path& base_dir, const fs::path& donor_dir, const 
   }
   for (int p : parts)
     SPA_CHECK(p >= 0 && p < body::kNumParts, "compose: part id {} is out of range 0..{}", p, body::kNumParts - 1);
-  // Write next to the target and rename, so a failed compose leaves no half-made avatar.
-  const fs::path tmp = out.parent_path() / ("." + out.filename().string() + ".composing");
-  fs::remove_all(tmp);
+  // Write next to the target and rename, so a failed compose leaves no half-made avatar. The
+  // temporary folder is new (create_directory fails on an existing one), so only what this run
+  // wrote is ever removed.
+  const fs::path target = out.filename().empty() ? out.parent_path() : out;  // "out/"
+  if (target.has_parent_path()) fs::create_directories(target.parent_path());
+  const fs::path tmp = target.parent_path() / fmt::format(".{}.composing{}", target.filename().string(), ::getpid());
+  SPA_CHECK(fs::create_directory(tmp), "compose: the temporary folder '{}' already exists; remove it or retry",
+            tmp.string());
+  struct RemoveUnlessKept {
+    fs::path path;
+    ~RemoveUnlessKept() {
+      std::error_code ec;
+      if (!path.empty()) fs::remove_all(path, ec);
+    }
+  } cleanup{tmp};
   copy_avatar(base_dir, tmp / "sources/base");
   copy_avatar(donor_dir, tmp / "sources/donor");
   Json j;
@@ -124,9 +140,10 @@ void compose_avatars(const fs::path& base_dir, const fs::path& donor_dir, const 
   j["base"] = fs::absolute(base_dir).string();
   j["donor"] = fs::absolute(donor_dir).string();
   write_json_file(tmp / "composition.json", j);
-  fs::remove_all(out);
-  if (out.has_parent_path()) fs::create_directories(out.parent_path());
-  fs::rename(tmp, out);
+  // rename replaces an empty folder; an earlier composed avatar only with --force.
+  if (replace) remove_output_dir(target, "spa compose", composed_avatar_files());
+  fs::rename(tmp, target);
+  cleanup.path.clear();
 }
 
 PosedComposite pose_composite(const CompositeAvatar& avatar, const body::SmplxModel& model,

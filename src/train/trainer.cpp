@@ -972,13 +972,36 @@ Avatar Trainer::make_avatar() const {
 TrainResult Trainer::run() {
   // Only rank 0 touches the output folder; in a group the others may run on machines without it.
   const fs::path ckpt = req_.out / "checkpoint.pt";
+  bool replace = false;
   if (lead()) {
-    ensure_writable_dir(req_.out);
-    SPA_CHECK(req_.resume || !fs::exists(ckpt),
-              "'{}' holds a checkpoint of an unfinished run: pass --resume to continue it, or choose another --out",
-              ckpt.string());
+    SPA_CHECK(!(req_.resume && req_.force), "spa train: --resume continues '{}' and --force replaces it; pass one",
+              req_.out.string());
+    if (req_.resume) {
+      // --resume continues an earlier run of spa train in `out`, and nothing else.
+      std::error_code ec;
+      const bool used = fs::is_directory(req_.out, ec) && !fs::is_empty(req_.out, ec);
+      SPA_CHECK(!used || holds_own_output(req_.out, train_output_files()),
+                "spa train --resume: output folder '{}' is not empty and holds no earlier spa train run (no avatar.json, "
+                "train_config.json or checkpoint.pt); choose a new or empty --out (--force replaces only such a run too)",
+                req_.out.string());
+      SPA_CHECK(fs::exists(ckpt) || !fs::exists(req_.out / "avatar.json"),
+                "spa train --resume: '{}' holds a finished avatar and no checkpoint, nothing to resume; pass --force "
+                "(not --resume) to train it again",
+                req_.out.string());
+    } else {
+      SPA_CHECK(req_.force || !fs::exists(ckpt),
+                "'{}' holds a checkpoint of an unfinished run: pass --resume to continue it, --force to start again, "
+                "or choose another --out",
+                ckpt.string());
+      replace = require_new_or_empty_output_dir(req_.out, req_.force, "spa train", train_output_files());
+    }
+    if (!replace) ensure_writable_dir(req_.out);
   }
   prepare();
+  if (replace) {  // --force: the inputs are read; the earlier avatar goes now
+    remove_output_dir(req_.out, "spa train", train_output_files());
+    ensure_writable_dir(req_.out);
+  }
   const int world = group_->size();
   SPA_CHECK(world <= o_.batch && world <= o_.ae_batch, "WORLD_SIZE={} is larger than the batch ({} frames per step, "
             "ae_batch {}): every rank needs a share of each step; run at most {} ranks or raise batch", world, o_.batch,
@@ -1119,6 +1142,11 @@ TrainResult Trainer::run() {
 }
 
 }  // namespace
+
+const std::vector<std::string>& train_output_files() {
+  static const std::vector<std::string> files = {"avatar.json", "train_config.json", "checkpoint.pt"};
+  return files;
+}
 
 TrainResult train_avatar(const body::SmplxModel& model, const TrainRequest& request, const TrainOptions& options) {
   Trainer t(model, request, options);

@@ -1,7 +1,9 @@
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <chrono>
 #include <fstream>
+#include <functional>
 #include <thread>
 
 #include "spa/core/error.h"
@@ -48,6 +50,61 @@ TEST(Fs, MissingFileNamesPath) {
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("/nonexistent/x.bin"), std::string::npos);
   }
+}
+
+// The rule of every verb with a folder output (fs.h require_new_or_empty_output_dir).
+TEST(Fs, OutputFolderMustBeNewOrEmpty) {
+  test::TempDir dir;
+  const auto message = [](const std::function<void()>& f) {
+    try {
+      f();
+    } catch (const Error& e) {
+      return std::string(e.what());
+    }
+    return std::string("no throw");
+  };
+  const std::vector<std::string> own = {"composition.json"};
+  EXPECT_FALSE(require_new_or_empty_output_dir(dir / "new", false, "spa x", own));
+  EXPECT_FALSE(fs::exists(dir / "new")) << "the check creates nothing";
+  fs::create_directories(dir / "empty");
+  EXPECT_FALSE(require_new_or_empty_output_dir(dir / "empty", false, "spa x", own));
+  write_text_atomic(dir / "file", "x");
+  EXPECT_THAT(message([&] { require_new_or_empty_output_dir(dir / "file", true, "spa x", own); }),
+              ::testing::HasSubstr("is not a folder"));
+
+  // A user's folder: refused with and without --force, one line naming it and --force.
+  const fs::path user = dir / "user";
+  write_text_atomic(user / "notes.txt", "mine");
+  for (bool force : {false, true}) {
+    const auto m = message([&] { require_new_or_empty_output_dir(user, force, "spa x", own); });
+    EXPECT_THAT(m, ::testing::HasSubstr("spa x"));
+    EXPECT_THAT(m, ::testing::HasSubstr("'" + user.string() + "'"));
+    EXPECT_THAT(m, ::testing::HasSubstr("--force"));
+    EXPECT_EQ(m.find('\n'), std::string::npos) << m;
+  }
+  EXPECT_THROW(remove_output_dir(user, "spa x", own), Error);
+  EXPECT_EQ(read_file_text(user / "notes.txt"), "mine");
+  // Without markers --force writes into it, and nothing is to be removed.
+  EXPECT_THROW(require_new_or_empty_output_dir(user, false, "spa x"), Error);
+  EXPECT_FALSE(require_new_or_empty_output_dir(user, true, "spa x"));
+  EXPECT_THROW(remove_output_dir(user, "spa x", {}), Error);
+
+  // The verb's own earlier output: refused without --force, replaced with it.
+  const fs::path earlier = dir / "earlier";
+  write_text_atomic(earlier / "composition.json", "{}");
+  EXPECT_THROW(require_new_or_empty_output_dir(earlier, false, "spa x", own), Error);
+  EXPECT_TRUE(require_new_or_empty_output_dir(earlier, true, "spa x", own));
+  EXPECT_TRUE(fs::exists(earlier / "composition.json")) << "the check removes nothing";
+  // Never the current folder or one above it.
+  const fs::path cwd = fs::current_path();
+  fs::current_path(earlier);
+  EXPECT_THAT(message([&] { remove_output_dir(".", "spa x", own); }), ::testing::HasSubstr("current folder"));
+  fs::create_directories("sub");
+  EXPECT_THROW(remove_output_dir(earlier, "spa x", own), Error);
+  fs::current_path(cwd);
+  remove_output_dir(earlier.string() + "/", "spa x", own);
+  EXPECT_FALSE(fs::exists(earlier));
+  EXPECT_EQ(read_file_text(user / "notes.txt"), "mine");
 }
 
 TEST(Json, MergePatchOverridesAndDeletes) {

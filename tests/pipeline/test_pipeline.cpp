@@ -281,32 +281,39 @@ TEST_F(Pipeline, BakedGlbFramesAreTheFixedTopologyMeshes) {
   EXPECT_GT((frames[0] - frames[1]).rowwise().norm().mean(), 1e-3);  // it moves
 
   ASSERT_EQ(run_cli({"animate", "--avatar", path("av_a").string(), "--motion", (path("subj_a") / "test").string(), "--out",
-                     out.string(), "--export", "glb", "--quiet"}),
+                     out.string(), "--export", "glb", "--force", "--quiet"}),
             0);
   const auto rig = test::load_glb((out / "avatar.glb").string());
   ASSERT_EQ(rig.animations.size(), 1u);
   const auto times = test::key_times(rig);
   ASSERT_EQ(times.size(), 2u);
   EXPECT_NEAR(times[1], 1 / 30.0, 1e-6);
-  EXPECT_NE(run_cli({"animate", "--avatar", path("av_a").string(), "--out", out.string(), "--export", "glb-baked", "--quiet"}), 0);
-  EXPECT_NE(run_cli({"animate", "--avatar", path("av_a").string(), "--motion", (path("subj_a") / "test").string(), "--out",
-                     out.string(), "--export", "glb-baked", "--keyframes", "0", "--quiet"}),
+  // Bad options (--force: the folder holds an earlier animation, so only the options are wrong).
+  EXPECT_NE(run_cli({"animate", "--avatar", path("av_a").string(), "--out", out.string(), "--export", "glb-baked",
+                     "--force", "--quiet"}),
             0);
-  EXPECT_NE(run_cli({"animate", "--avatar", path("av_a").string(), "--out", out.string(), "--export", "fbx", "--quiet"}), 0);
+  EXPECT_NE(run_cli({"animate", "--avatar", path("av_a").string(), "--motion", (path("subj_a") / "test").string(), "--out",
+                     out.string(), "--export", "glb-baked", "--keyframes", "0", "--force", "--quiet"}),
+            0);
+  EXPECT_NE(run_cli({"animate", "--avatar", path("av_a").string(), "--out", out.string(), "--export", "fbx", "--force",
+                     "--quiet"}),
+            0);
+  EXPECT_TRUE(fs::exists(out / "avatar.glb"));
 }
 
 // The trained avatar's rig + clip and its baked file through the Khronos glTF-Validator.
 TEST_F(Pipeline, ExportedGlbFilesPassTheGltfValidator) {
   SPA_REQUIRE_WEB("node", "node_modules/gltf-validator");
-  const fs::path out = path("validate");
+  const fs::path rig = path("validate_rig"), baked = path("validate_baked");
   ASSERT_EQ(run_cli({"animate", "--avatar", path("av_a").string(), "--motion", (path("subj_a") / "test").string(), "--out",
-                     out.string(), "--export", "glb", "--quiet"}),
+                     rig.string(), "--export", "glb", "--quiet"}),
             0);
   ASSERT_EQ(run_cli({"animate", "--avatar", path("av_a").string(), "--motion", (path("subj_a") / "test").string(), "--out",
-                     out.string(), "--export", "glb-baked", "--topology", "fixed", "--quiet"}),
+                     baked.string(), "--export", "glb-baked", "--topology", "fixed", "--quiet"}),
             0);
   std::string text;
-  const int rc = test::run_node("tests/validate.mjs", {(out / "avatar.glb").string(), (out / "avatar_baked.glb").string()}, &text);
+  const int rc =
+      test::run_node("tests/validate.mjs", {(rig / "avatar.glb").string(), (baked / "avatar_baked.glb").string()}, &text);
   EXPECT_EQ(rc, 0) << text;
   EXPECT_NE(text.find("avatar.glb: 0 errors, 0 warnings"), std::string::npos) << text;
   EXPECT_NE(text.find("avatar_baked.glb: 0 errors, 0 warnings"), std::string::npos) << text;

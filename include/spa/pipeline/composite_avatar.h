@@ -52,8 +52,17 @@ ComposeMode parse_compose_mode(const std::string& text);
 // donor's features at the same point indices); Points swaps the donor's points, normals and
 // features of those parts (posed by the donor's own networks). Throws if the avatars come from
 // different body models or have incompatible point layouts (Texture needs the same N and sample faces).
+// `out` must be absent or an empty folder; with `force`, an earlier composed avatar there (a folder
+// with composition.json) is replaced once the new one is complete; any other folder is refused
+// (core/fs.h require_new_or_empty_output_dir).
 void compose_avatars(const fs::path& base, const fs::path& donor, const std::vector<int>& parts, ComposeMode mode,
-                     const fs::path& out);
+                     const fs::path& out, bool force = false);
+
+// The file that marks a folder as a composed avatar (what compose --force may replace).
+inline const std::vector<std::string>& composed_avatar_files() {
+  static const std::vector<std::string> files = {"composition.json"};
+  return files;
+}
 
 // One pose of a composite avatar, joined over its components. Letters: N posed points.
 struct PosedComposite {

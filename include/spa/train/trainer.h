@@ -37,6 +37,10 @@ struct TrainRequest {
   fs::path out;          // output folder (the avatar is written here)
   fs::path model_path;   // recorded in the config (the model itself is passed in)
   bool resume = false;   // continue from out/checkpoint.pt
+  // `out` must be absent or an empty folder (core/fs.h require_new_or_empty_output_dir); resume
+  // continues an earlier run there; force replaces an earlier spa train output there (a folder
+  // with one of train_output_files(): the whole folder is removed once the inputs are checked).
+  bool force = false;
   // Called after every step; returning false stops the run as stop_after does (a checkpoint is
   // written, TrainResult::completed is false, --resume continues it).
   std::function<bool(const StepInfo&)> on_step;
@@ -47,6 +51,10 @@ struct TrainRequest {
   // any world size resumes any checkpoint. Null = one process.
   std::shared_ptr<dist::ProcessGroup> group;
 };
+
+// The files that mark a folder as spa train's output (finished: avatar.json; started: train_config.json,
+// checkpoint.pt): what --resume continues and --force may replace.
+const std::vector<std::string>& train_output_files();
 
 struct TrainResult {
   bool completed = false;       // false when stopped by TrainOptions::stop_after or on_step
