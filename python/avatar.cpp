@@ -7,6 +7,8 @@
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 
+#include <algorithm>
+#include <cmath>
 #include <cstring>
 
 #include "bindings.h"
@@ -29,12 +31,12 @@ Avatar::~Avatar() {
 namespace {
 
 std::unique_ptr<Avatar> load_avatar(const py::object& dir_obj, const py::object& model_obj) {
-  const fs::path dir = to_path(dir_obj, "spa.Avatar.load dir", true);
+  const fs::path dir = to_path(dir_obj, "spa.Avatar.load dir", PathKind::InputDir);
   auto a = std::make_unique<Avatar>();
   const BodyModel* given = model_obj.is_none() || !py::isinstance<BodyModel>(model_obj) ? nullptr
                                                                                          : &model_obj.cast<const BodyModel&>();
   fs::path model_path;
-  if (!given && !model_obj.is_none()) model_path = to_path(model_obj, "spa.Avatar.load model", true);
+  if (!given && !model_obj.is_none()) model_path = to_path(model_obj, "spa.Avatar.load model", PathKind::InputFile);
   py::gil_scoped_release release;
   a->avatar = pipeline::load_avatar_any(dir);
   if (given) {
@@ -54,40 +56,53 @@ std::unique_ptr<Avatar> load_avatar(const py::object& dir_obj, const py::object&
 body::SmplxParams avatar_params(const Avatar& a, const py::object& params, const std::string& what) {
   if (params.is_none()) return pipeline::template_params(a.avatar, *a.model);
   if (!py::isinstance<py::dict>(params)) {
-    const fs::path path = to_path(params, what + " params", true);
+    const fs::path path = to_path(params, what + " params", PathKind::InputFile);
     py::gil_scoped_release release;
     return body::load_params(path, *a.model);
   }
   const ParamWidths widths{a.model->num_betas(), a.model->num_expression(), 45};
-  return params_from_py(py::reinterpret_borrow<py::dict>(params), a.model.get(), widths, 1, what + ":");
+  // Per row: the posed points and normals (N x 3 float32 each) pose() returns.
+  const double row_bytes = 24.0 * static_cast<double>(a.avatar.num_points());
+  return params_from_py(py::reinterpret_borrow<py::dict>(params), a.model.get(), widths, 1, what + " params:",
+                        row_bytes, "1 row");
 }
 
 py::tuple pose(const Avatar& a, const py::object& params) {
   const auto p = avatar_params(a, params, "spa.Avatar.pose");
   const int64_t B = p.batch();
-  std::vector<pipeline::PosedComposite> posed(B);
+  // Each frame is copied into the outputs as it is posed (only one frame's working set at a time).
+  const int64_t N = a.avatar.num_points();
+  py::array_t<float> points({B, N, int64_t{3}}), normals({B, N, int64_t{3}});
+  float* const pts = points.mutable_data();
+  float* const nrm = normals.mutable_data();
+  pipeline::PosedComposite first;
   {
     py::gil_scoped_release release;
-    for (int64_t b = 0; b < B; ++b) posed[b] = pipeline::pose_composite(a.avatar, *a.model, p.index(b));
-  }
-  const int64_t N = posed[0].points.rows();
-  py::array_t<float> points({B, N, int64_t{3}}), normals({B, N, int64_t{3}});
-  for (int64_t b = 0; b < B; ++b) {
-    std::memcpy(points.mutable_data() + b * N * 3, posed[b].points.data(), N * 3 * sizeof(float));
-    std::memcpy(normals.mutable_data() + b * N * 3, posed[b].normals.data(), N * 3 * sizeof(float));
+    for (int64_t b = 0; b < B; ++b) {
+      pipeline::PosedComposite posed = pipeline::pose_composite(a.avatar, *a.model, p.index(b));
+      SPA_CHECK(posed.points.rows() == N && posed.normals.rows() == N,
+                "spa.Avatar.pose: frame {} posed {} points, the avatar has {}", b, posed.points.rows(), N);
+      std::memcpy(pts + b * N * 3, posed.points.data(), N * 3 * sizeof(float));
+      std::memcpy(nrm + b * N * 3, posed.normals.data(), N * 3 * sizeof(float));
+      if (b == 0) first = std::move(posed);
+    }
   }
   py::array_t<int64_t> labels(N);
-  for (int64_t i = 0; i < N; ++i) labels.mutable_data()[i] = posed[0].labels[i];
-  return py::make_tuple(points, normals, labels, from_matrix(posed[0].colors));
+  for (int64_t i = 0; i < N; ++i) labels.mutable_data()[i] = first.labels[i];
+  return py::make_tuple(points, normals, labels, from_matrix(first.colors));
 }
 
 mesh::MesherOptions mesher_options(const std::string& name, int resolution, int depth, const std::string& what) {
   const auto names = mesh::mesher_names();
   if (std::find(names.begin(), names.end(), name) == names.end())
     throw py::value_error(fmt::format("{}: unknown mesher '{}' (valid: {})", what, name, fmt::join(names, ", ")));
-  if (resolution < 0 || depth < 1)
-    throw py::value_error(fmt::format("{}: resolution = {}, depth = {} (resolution >= 0, depth >= 1)", what, resolution,
-                                      depth));
+  // resolution: cells along the box (its grid holds about resolution^3 cells); depth: octree levels.
+  if (resolution < 0 || resolution > 2048 || depth < 1 || depth > 16)
+    throw py::value_error(fmt::format("{}: resolution = {}, depth = {} (resolution 0..2048, 0 = auto; depth 1..16)", what,
+                                      resolution, depth));
+  // The spectral grid (with its padding) as float32 field, spectrum and gradients: about 24 bytes a cell.
+  const double cells = std::pow(double(resolution) + 32, 3);
+  if (resolution > 0) require_memory(24.0 * cells, fmt::format("{}: resolution = {}", what, resolution));
   mesh::MesherOptions o;
   o.name = name;
   o.resolution = resolution;
@@ -100,8 +115,9 @@ py::tuple mesh_of(const Avatar& a, const py::object& params, const std::string& 
   const auto p = avatar_params(a, params, "spa.Avatar.mesh");
   if (p.batch() != 1)
     throw py::value_error(fmt::format("spa.Avatar.mesh: params have {} rows, expected 1 (one mesh per call)", p.batch()));
-  if (color_neighbours < 1)
-    throw py::value_error(fmt::format("spa.Avatar.mesh: color_neighbours = {} (must be >= 1)", color_neighbours));
+  if (color_neighbours < 1 || color_neighbours > std::min<int64_t>(1024, a.avatar.num_points()))
+    throw py::value_error(fmt::format("spa.Avatar.mesh: color_neighbours = {} (1..{}: at most 1024 and the avatar's "
+                                      "points)", color_neighbours, std::min<int64_t>(1024, a.avatar.num_points())));
   pipeline::AnimateOptions o;
   o.mesher = mesher_options(mesher, resolution, depth, "spa.Avatar.mesh");
   o.color_neighbours = color_neighbours;
@@ -118,13 +134,21 @@ std::vector<int> part_ids(const py::object& parts, const std::string& what) {
   if (py::isinstance<py::str>(parts)) {
     csv = parts.cast<std::string>();
   } else {
+    if (!py::isinstance<py::iterable>(parts) || py::isinstance<py::dict>(parts) || py::isinstance<py::bytes>(parts))
+      throw py::type_error(fmt::format("{}: expected a str or a list of part names or ids, got {}", what,
+                                       py::str(py::type::handle_of(parts).attr("__name__")).cast<std::string>()));
     std::vector<std::string> names;
     for (auto item : parts) {
-      if (py::isinstance<py::int_>(item)) {
-        const int id = item.cast<int>();
+      // ints and numpy integers (not bools) are ids
+      const bool is_id = PyIndex_Check(item.ptr()) && !py::isinstance<py::bool_>(item);
+      if (!py::isinstance<py::str>(item) && !is_id)
+        throw py::type_error(fmt::format("{}: an item is {}, expected a part name (str) or id (int)", what,
+                                         py::repr(item).cast<std::string>()));
+      if (is_id) {
+        const int64_t id = int_arg(item, what);
         if (id < 0 || id >= body::kNumParts)
           throw py::value_error(fmt::format("{}: part id {} (valid: 0..{})", what, id, body::kNumParts - 1));
-        names.push_back(body::part_name(id));
+        names.push_back(body::part_name(static_cast<int>(id)));
       } else {
         names.push_back(py::str(item).cast<std::string>());
       }
@@ -149,7 +173,7 @@ std::unique_ptr<Avatar> compose(const Avatar& base, const py::object& donor_obj,
     throw py::value_error(fmt::format("spa.Avatar.compose: {}", e.what()));
   }
   const fs::path donor = py::isinstance<Avatar>(donor_obj) ? donor_obj.cast<const Avatar&>().avatar.root
-                                                           : to_path(donor_obj, "spa.Avatar.compose donor", true);
+                                                           : to_path(donor_obj, "spa.Avatar.compose donor", PathKind::InputDir);
   const auto ids = part_ids(parts, "spa.Avatar.compose parts");
   auto out = std::make_unique<Avatar>();
   fs::path dir;
@@ -157,7 +181,7 @@ std::unique_ptr<Avatar> compose(const Avatar& base, const py::object& donor_obj,
     dir = py::module_::import("tempfile").attr("mkdtemp")(py::arg("prefix") = "spa_composed_").cast<std::string>();
     out->temporary = dir;
   } else {
-    dir = to_path(out_obj, "spa.Avatar.compose out", false);
+    dir = to_path(out_obj, "spa.Avatar.compose out", PathKind::OutputDir);
   }
   py::gil_scoped_release release;
   pipeline::compose_avatars(base.avatar.root, donor, ids, cm, dir, force);
@@ -181,11 +205,12 @@ template pose.)")
       .def_static("load", &load_avatar, py::arg("dir"), py::arg("model") = py::none())
       .def("pose", &pose, py::arg("params") = py::none(),
            "Poses the points: (points (B, N, 3) float32, normals (B, N, 3) float32 unit, labels (N,) int64 part "
-           "ids, colours (N, 3) float32 in 0..1).")
+           "ids, colours (N, 3) float32 in 0..1). params: None, a params file (a regular file), or a dict of "
+           "(B, N) array_likes of finite real numbers; a batch too big for the memory left raises MemoryError.")
       .def("mesh", &mesh_of, py::arg("params") = py::none(), py::arg("mesher") = "spectral",
            py::arg("resolution") = 0, py::arg("depth") = 9, py::arg("color_neighbours") = 4,
            "One posed mesh as `spa animate` writes it: (V (n, 3) float32, F (m, 3) int64, colours (n, 3) uint8). "
-           "params must have one row.")
+           "params must have one row. resolution 0..2048 (0 = auto), depth 1..16, color_neighbours 1..1024.")
       .def("compose", &compose, py::arg("donor"), py::arg("parts"), py::arg("mode") = "texture",
            py::arg("out") = py::none(), py::arg("force") = false,
            "Virtual try-on: this avatar with `parts` (names such as 'head,left_hand', a list of names or part ids) "

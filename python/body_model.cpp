@@ -4,6 +4,9 @@
 // import. Inputs are numpy array_likes; outputs float32 numpy arrays.
 #include <fmt/format.h>
 
+#include <algorithm>
+#include <cctype>
+
 #include "bindings.h"
 #include "body_model.h"
 #include "convert.h"
@@ -24,6 +27,9 @@ BodyModel::BodyModel(const fs::path& p, int64_t betas, int64_t expression, bool 
     py::gil_scoped_release release;
     model = body::SmplxModel::load(path);
   }
+  // forward() with no arguments poses batch_size rows: refused here when they cannot fit.
+  require_memory(static_cast<double>(batch) * forward_bytes_per_row(),
+                 fmt::format("spa.BodyModel: batch_size = {} (forward() without parameters)", batch));
   // As smplx: asking for more coefficients than the file holds uses all it has.
   num_betas = std::min(num_betas, model.num_shape_components());
   num_expression_coeffs = std::min(num_expression_coeffs, model.num_expression_components());
@@ -34,16 +40,35 @@ BodyModel::BodyModel(const fs::path& p, int64_t betas, int64_t expression, bool 
 
 ParamWidths BodyModel::widths() const { return {num_betas, num_expression_coeffs, use_pca ? num_pca_comps : 45}; }
 
+double BodyModel::forward_bytes_per_row() const {
+  // The forward pass's tensors per row (body/smplx_model.cpp): v_shaped, v_posed and the vertices
+  // (V x 3 each, float32), the per-vertex transforms T (V x 12) and T x v (V x 9), the outputs'
+  // numpy copies (V x 3 twice), joints, landmarks and the bone transforms (J x 16 and more).
+  const double V = static_cast<double>(model.num_vertices()), J = static_cast<double>(model.num_joints());
+  return 4.0 * (V * (3 * 5 + 12 + 9 + 6) + J * (16 * 4 + 9 * 2) + 512);
+}
+
 namespace {
 
 fs::path resolve_model_path(const py::object& model_path, const std::string& gender, const std::string& ext) {
-  fs::path p = to_path(model_path, "spa.BodyModel model_path", true);
+  fs::path p = to_path(model_path, "spa.BodyModel model_path", PathKind::InputFileOrDir);
   // As smplx: a folder holds SMPLX_<GENDER>.<ext>.
   if (fs::is_directory(p)) {
+    // A file name part, not a path: letters, digits, '_' and '-' only.
+    const auto plain = [](const std::string& s) {
+      return !s.empty() && s.size() <= 64 && std::all_of(s.begin(), s.end(), [](char c) {
+        return std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-';
+      });
+    };
+    if (!plain(gender))
+      throw py::value_error(fmt::format("spa.BodyModel gender: {} (model_path is a folder: expected a name such as "
+                                        "neutral, male or female)", py::repr(py::str(gender)).cast<std::string>()));
+    if (ext != "npz" && ext != "pkl")
+      throw py::value_error(fmt::format("spa.BodyModel ext: {} (valid: npz, pkl)", py::repr(py::str(ext)).cast<std::string>()));
     std::string g = gender;
     for (auto& c : g) c = static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
-    p /= "SMPLX_" + g + "." + ext;
-    if (!fs::exists(p)) throw FileNotFound("spa.BodyModel model_path (folder, gender '" + gender + "')", p.string());
+    p = to_path(py::str((p / ("SMPLX_" + g + "." + ext)).string()),
+                "spa.BodyModel model_path (folder, gender '" + gender + "', ext '" + ext + "')", PathKind::InputFile);
   }
   return p;
 }
@@ -60,7 +85,8 @@ Output forward(const BodyModel& self, const py::dict& kwargs, bool return_verts,
     throw py::value_error("spa.BodyModel.forward: pose2rot=False (rotation-matrix inputs) is not supported; pass "
                           "axis-angle poses");
   const body::SmplxParams p =
-      params_from_py(kwargs, &self.model, self.widths(), self.batch_size, "spa.BodyModel.forward:");
+      params_from_py(kwargs, &self.model, self.widths(), self.batch_size, "spa.BodyModel.forward:",
+                     self.forward_bytes_per_row(), "batch_size");
   body::SmplxForwardOptions fo;
   fo.pose_correctives = pose_correctives;
   fo.flat_hand_mean = self.flat_hand_mean;
@@ -103,8 +129,10 @@ Output forward(const BodyModel& self, const py::dict& kwargs, bool return_verts,
 
 const char* kForwardDoc = R"(Poses the model (smplx.SMPLX.forward's keywords and defaults).
 
-Parameters (numpy array_likes, float32 or float64; each (B, N) or (N,), or (B, N/3, 3); a missing
-one is zero; B is the largest row count given, rows of 1 are broadcast, else batch_size):
+Parameters (numpy array_likes of finite real numbers: any float or int dtype, any layout, read-only
+or not; each (B, N) or (N,), or (B, N/3, 3); a missing one is zero; B is the largest row count
+given, rows of 1 are broadcast, else batch_size; a batch too big for the memory left raises
+MemoryError with the size it needs):
   betas (B, nb), expression (B, ne)     nb / ne up to the model's components
   global_orient, jaw_pose, leye_pose, reye_pose, transl (B, 3)
   body_pose (B, 63)                     joints 1..21, axis-angle
@@ -159,8 +187,10 @@ void bind_body_model(py::module_& m) {
 
 BodyModel(model_path, num_betas=10, num_expression_coeffs=10, use_pca=True, num_pca_comps=6,
           flat_hand_mean=False, batch_size=1, gender="neutral", ext="npz")
-as smplx.SMPLX: model_path is the file, or a folder holding SMPLX_<GENDER>.<ext>. X-Humans and
-spa's own files use 45-d hand poses: pass use_pca=False for those.)");
+as smplx.SMPLX: model_path is the file (a regular file), or a folder holding SMPLX_<GENDER>.<ext>
+(gender a plain name, ext npz or pkl). X-Humans and spa's own files use 45-d hand poses: pass
+use_pca=False for those. num_betas, num_expression_coeffs >= 0 (capped at the model's); num_pca_comps
+1..the model's hand components; batch_size >= 1 (MemoryError when its rows cannot fit).)");
   cls.def(py::init([](const py::object& model_path, int64_t num_betas, int64_t num_expression_coeffs, bool use_pca,
                       int num_pca_comps, bool flat_hand_mean, int64_t batch_size, const std::string& gender,
                       const std::string& ext) {

@@ -11,6 +11,8 @@ struct BodyModel {
             bool flat_hand_mean, int64_t batch_size);
   // Widths of forward()'s default (missing) parameters and of its hand poses.
   ParamWidths widths() const;
+  // Bytes forward() allocates per row of the batch (an estimate for require_memory).
+  double forward_bytes_per_row() const;
 
   fs::path path;
   body::SmplxModel model;

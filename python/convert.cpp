@@ -3,10 +3,15 @@
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 
+#include <sys/stat.h>
+#include <unistd.h>
+
 #include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <cstring>
+#include <fstream>
+#include <limits>
 #include <map>
 
 #include "spa/core/error.h"
@@ -15,6 +20,44 @@ namespace spa::python {
 
 FileNotFound::FileNotFound(const std::string& what, const std::string& p)
     : std::runtime_error(fmt::format("{}: no such file or folder", what)), path(p) {}
+
+double available_memory() {
+  double avail = -1;
+  {
+    std::ifstream meminfo("/proc/meminfo");
+    std::string key;
+    double kib = 0;
+    std::string unit;
+    while (meminfo >> key >> kib >> unit)
+      if (key == "MemAvailable:") {
+        avail = kib * 1024;
+        break;
+      }
+  }
+  if (avail < 0) avail = static_cast<double>(sysconf(_SC_AVPHYS_PAGES)) * static_cast<double>(sysconf(_SC_PAGESIZE));
+  // A cgroup v2 limit (containers): what is left under memory.max.
+  std::ifstream max_file("/sys/fs/cgroup/memory.max"), current_file("/sys/fs/cgroup/memory.current");
+  std::string max_text;
+  double current = 0;
+  if (max_file >> max_text && max_text != "max" && current_file >> current) {
+    const double left = std::stod(max_text) - current;
+    avail = std::min(avail, std::max(left, 0.0));
+  }
+  return avail;
+}
+
+std::string bytes_str(double bytes) {
+  if (bytes >= double(1 << 30)) return fmt::format("{:.1f} GiB", bytes / double(1 << 30));
+  if (bytes >= double(1 << 20)) return fmt::format("{:.1f} MiB", bytes / double(1 << 20));
+  return fmt::format("{:.0f} bytes", bytes);
+}
+
+void require_memory(double bytes, const std::string& what) {
+  const double avail = available_memory();
+  if (bytes > avail)
+    throw MemoryNeeded(fmt::format("{} needs about {} ({:.4g} bytes) of memory; {} is available", what,
+                                   bytes_str(bytes), bytes, bytes_str(avail)));
+}
 
 std::string shape_str(const py::array& a) {
   std::vector<std::string> dims;
@@ -57,10 +100,16 @@ FloatArray float_array(const py::handle& obj, const std::string& what, bool fini
 }
 
 IntArray int_array(const py::handle& obj, const std::string& what) {
+  // (uint64 values past int64 would wrap to negative ones: refused with their value.)
   const py::array a = as_array(obj, what);
   const char kind = a.dtype().kind();
   if (kind != 'i' && kind != 'u')
     throw py::value_error(fmt::format("{}: dtype {} is not an integer type", what, dtype_name(a)));
+  if (kind == 'u' && a.dtype().itemsize() == 8 && a.size() > 0) {
+    const py::object top = a.attr("max")();
+    if (top.cast<uint64_t>() > static_cast<uint64_t>(std::numeric_limits<int64_t>::max()))
+      throw py::value_error(fmt::format("{}: value {} is past int64", what, top.cast<uint64_t>()));
+  }
   auto i = IntArray::ensure(a);
   if (!i) throw py::value_error(fmt::format("{}: cannot convert dtype {} to int64", what, dtype_name(a)));
   return i;
@@ -103,16 +152,89 @@ py::array from_matrix(const MatX3i& m) {
   return out;
 }
 
-fs::path to_path(const py::handle& obj, const std::string& what, bool must_exist) {
-  fs::path p;
+namespace {
+
+std::string type_name(const py::handle& obj) {
+  return py::str(py::type::handle_of(obj).attr("__name__")).cast<std::string>();
+}
+
+// "a directory", "a FIFO", ... for a path that exists (stat follows symbolic links).
+std::string kind_name(const struct stat& st) {
+  if (S_ISREG(st.st_mode)) return "a regular file";
+  if (S_ISDIR(st.st_mode)) return "a directory";
+  if (S_ISFIFO(st.st_mode)) return "a FIFO (named pipe)";
+  if (S_ISCHR(st.st_mode)) return "a character device";
+  if (S_ISBLK(st.st_mode)) return "a block device";
+  if (S_ISSOCK(st.st_mode)) return "a socket";
+  return "not a regular file";
+}
+
+}  // namespace
+
+fs::path to_path(const py::handle& obj, const std::string& what, PathKind kind) {
+  std::string text;
   try {
-    p = py::module_::import("os").attr("fspath")(obj).cast<std::string>();
+    const py::object p = py::module_::import("os").attr("fspath")(obj);
+    if (!py::isinstance<py::str>(p) && !py::isinstance<py::bytes>(p)) throw py::type_error("");
+    text = p.cast<std::string>();
   } catch (const py::error_already_set&) {
-    throw py::type_error(fmt::format("{}: expected a path (str or os.PathLike), got {}", what,
-                                     py::str(py::type::handle_of(obj).attr("__name__")).cast<std::string>()));
+    throw py::type_error(fmt::format("{}: expected a path (str, bytes or os.PathLike), got {}", what, type_name(obj)));
+  } catch (const py::cast_error&) {
+    throw py::type_error(fmt::format("{}: expected a path (str, bytes or os.PathLike), got {}", what, type_name(obj)));
   }
-  if (must_exist && !fs::exists(p)) throw FileNotFound(what, p.string());
+  if (text.empty()) throw py::value_error(fmt::format("{}: the path is empty", what));
+  if (text.find('\0') != std::string::npos)
+    throw py::value_error(fmt::format("{}: the path contains a NUL byte", what));
+  const fs::path p = text;
+  const bool input = kind == PathKind::InputFile || kind == PathKind::InputDir || kind == PathKind::InputFileOrDir;
+  struct stat st {};
+  if (::stat(text.c_str(), &st) != 0) {
+    const int err = errno;
+    if (err != ENOENT && err != ENOTDIR)
+      throw py::value_error(fmt::format("{}: '{}': {}", what, text, std::strerror(err)));
+    if (input) throw FileNotFound(what, text);
+    // An output to be made: its first existing parent must be a folder.
+    for (fs::path up = p.parent_path(); !up.empty(); up = up.parent_path()) {
+      struct stat pst {};
+      if (::stat(up.c_str(), &pst) == 0) {
+        if (!S_ISDIR(pst.st_mode))
+          throw py::value_error(fmt::format("{}: '{}' cannot be made: '{}' is {}, not a folder", what, text,
+                                            up.string(), kind_name(pst)));
+        break;
+      }
+      if (up == up.parent_path()) break;
+    }
+    return p;
+  }
+  const bool is_file = S_ISREG(st.st_mode), is_dir = S_ISDIR(st.st_mode);
+  const bool want_file = kind == PathKind::InputFile || kind == PathKind::OutputFile;
+  const bool want_dir = kind == PathKind::InputDir || kind == PathKind::OutputDir;
+  if (want_file && !is_file)
+    throw py::value_error(fmt::format("{}: '{}' is {}, expected a regular file", what, text, kind_name(st)));
+  if (want_dir && !is_dir)
+    throw py::value_error(fmt::format("{}: '{}' is {}, expected a folder", what, text, kind_name(st)));
+  if (!is_file && !is_dir)
+    throw py::value_error(fmt::format("{}: '{}' is {}, expected a regular file or a folder", what, text, kind_name(st)));
   return p;
+}
+
+std::string str_arg(const py::handle& obj, const std::string& what) {
+  if (!py::isinstance<py::str>(obj))
+    throw py::type_error(fmt::format("{}: expected a str, got {}", what, type_name(obj)));
+  return obj.cast<std::string>();
+}
+
+int64_t int_arg(const py::handle& obj, const std::string& what) {
+  // Python ints and numpy integers (operator.index), not floats, bools or strings.
+  if (py::isinstance<py::bool_>(obj) || !PyIndex_Check(obj.ptr()))
+    throw py::type_error(fmt::format("{}: expected an int, got {}", what, type_name(obj)));
+  const py::object i = py::reinterpret_steal<py::object>(PyNumber_Index(obj.ptr()));
+  if (!i) throw py::error_already_set();
+  int overflow = 0;
+  const long long v = PyLong_AsLongLongAndOverflow(i.ptr(), &overflow);
+  if (overflow != 0)
+    throw py::value_error(fmt::format("{}: {} is outside int64", what, py::str(i).cast<std::string>()));
+  return v;
 }
 
 py::object json_to_py(const Json& j) {
@@ -123,11 +245,16 @@ py::object json_to_py(const Json& j) {
 Json py_to_json(const py::handle& obj, const std::string& what) {
   std::string text;
   try {
-    text = py::module_::import("json").attr("dumps")(obj).cast<std::string>();
+    // allow_nan=False: NaN and inf are not JSON (json.dumps would write them anyway).
+    text = py::module_::import("json").attr("dumps")(obj, py::arg("allow_nan") = false).cast<std::string>();
   } catch (const py::error_already_set& e) {
     throw py::value_error(fmt::format("{}: not JSON-serialisable ({})", what, e.what()));
   }
-  return Json::parse(text);
+  try {
+    return Json::parse(text);
+  } catch (const std::exception& e) {
+    throw py::value_error(fmt::format("{}: not JSON ({})", what, e.what()));
+  }
 }
 
 py::array npy_to_numpy(const io::NpyArray& a) {
@@ -146,6 +273,7 @@ py::array npy_to_numpy(const io::NpyArray& a) {
 
 io::NpyArray numpy_to_npy(const py::handle& obj, const std::string& what) {
   py::array a = as_array(obj, what);
+  if (a.ndim() > 32) throw py::value_error(fmt::format("{}: {} dimensions (at most 32)", what, a.ndim()));
   const char kind = a.dtype().kind();
   if (kind != 'f' && kind != 'i' && kind != 'u' && kind != 'b')
     throw py::value_error(fmt::format("{}: dtype {} cannot be stored (numeric or bool arrays only)", what,
@@ -231,7 +359,12 @@ Mesh mesh_from_py(const py::handle& obj, const std::string& what) {
     if (l.ndim() != 1 || l.shape(0) != m.num_vertices())
       throw py::value_error(fmt::format("{} labels: shape {}, expected ({},)", what, shape_str(l), m.num_vertices()));
     m.labels.resize(l.shape(0));
-    for (py::ssize_t i = 0; i < l.size(); ++i) m.labels[i] = static_cast<int32_t>(l.data()[i]);
+    for (py::ssize_t i = 0; i < l.size(); ++i) {
+      const int64_t v = l.data()[i];
+      if (v < std::numeric_limits<int32_t>::min() || v > std::numeric_limits<int32_t>::max())
+        throw py::value_error(fmt::format("{} labels: element {} is {}, outside int32", what, i, v));
+      m.labels[i] = static_cast<int32_t>(v);
+    }
   }
   try {
     validate_mesh(m, what);
@@ -261,12 +394,16 @@ const std::vector<std::string>& param_keys() {
 }
 
 body::SmplxParams params_from_py(const py::dict& kwargs, const body::SmplxModel* model, const ParamWidths& widths,
-                                 int64_t default_batch, const std::string& what) {
+                                 int64_t default_batch, const std::string& what, double bytes_per_row,
+                                 const std::string& batch_from) {
   std::map<std::string, FloatArray> given;
   for (auto kv : kwargs) {
-    const auto key = py::str(kv.first).cast<std::string>();
+    if (!py::isinstance<py::str>(kv.first))
+      throw py::value_error(fmt::format("{} a key is {} {}, expected a str (one of {})", what, type_name(kv.first),
+                                        py::repr(kv.first).cast<std::string>(), fmt::join(param_keys(), ", ")));
+    const auto key = kv.first.cast<std::string>();
     if (std::find(param_keys().begin(), param_keys().end(), key) == param_keys().end())
-      throw py::value_error(fmt::format("{}: unknown parameter '{}' (valid: {})", what, key, fmt::join(param_keys(), ", ")));
+      throw py::value_error(fmt::format("{} unknown parameter '{}' (valid: {})", what, key, fmt::join(param_keys(), ", ")));
     if (kv.second.is_none()) continue;
     given.emplace(key, float_array(kv.second, what + " " + key));
   }
@@ -278,6 +415,7 @@ body::SmplxParams params_from_py(const py::dict& kwargs, const body::SmplxModel*
   };
   // Rows and widths first (B comes from all of them).
   int64_t B = 0;
+  std::string b_key = batch_from;  // what set B, for the memory message
   std::map<std::string, std::pair<int64_t, int64_t>> dims;  // key -> (rows, width)
   for (const auto& [key, a] : given) {
     int64_t rows = 1, width = 0;
@@ -299,10 +437,21 @@ body::SmplxParams params_from_py(const py::dict& kwargs, const body::SmplxModel*
                                         most, key == "betas" ? "shape" : "expression"));
     if (rows < 1) throw py::value_error(fmt::format("{} {}: shape {}, the batch is empty", what, key, shape_str(a)));
     dims[key] = {rows, width};
-    B = std::max(B, rows);
+    if (rows > B) B = rows, b_key = key;
   }
   if (B == 0) B = default_batch;
   if (B < 1) throw py::value_error(fmt::format("{}: batch size {} (must be at least 1)", what, B));
+  double row_bytes = bytes_per_row;
+  for (const auto& key : param_keys()) {
+    const auto it = dims.find(key);
+    const int64_t w = it != dims.end() ? it->second.second
+                      : key == "betas"      ? widths.betas
+                      : key == "expression" ? widths.expression
+                                            : fixed_width(key);
+    row_bytes += 4.0 * static_cast<double>(w);
+  }
+  require_memory(static_cast<double>(B) * row_bytes,
+                 fmt::format("{} a batch of {} rows ({})", what, B, b_key));
   body::SmplxParams p;
   for (auto& [key, t] : p.fields()) {
     const auto it = given.find(key);

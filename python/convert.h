@@ -30,6 +30,21 @@ struct FileNotFound : std::runtime_error {
   std::string path;
 };
 
+// Raised as MemoryError by the translator of errors.cpp (may be thrown without the GIL).
+struct MemoryNeeded : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+// Bytes this process may still allocate: MemAvailable of /proc/meminfo, or less when a cgroup
+// (memory.max) limits it.
+double available_memory();
+// MemoryNeeded "<what> needs about X GiB (N bytes) of memory; Y GiB is available" when `bytes`
+// (an estimate made before allocating, in double so that it cannot overflow) exceeds
+// available_memory().
+void require_memory(double bytes, const std::string& what);
+// "1.5 GiB", "12 MiB", "800 bytes".
+std::string bytes_str(double bytes);
+
 // "(2, 63)", as numpy prints shapes.
 std::string shape_str(const py::array& a);
 // `obj` (any array_like of real numbers) as a float32 C-contiguous array (a copy only when the
@@ -50,8 +65,19 @@ py::array from_vector(const std::vector<T>& v) {
   return py::array_t<T>(static_cast<py::ssize_t>(v.size()), v.data());
 }
 
-// A path argument (str or os.PathLike); FileNotFound when `must_exist` and it does not exist.
-fs::path to_path(const py::handle& obj, const std::string& what, bool must_exist);
+// What a path argument must name. Input files must be regular files (a directory, FIFO, socket or
+// device such as /dev/zero is refused before anything opens it: a FIFO would block open(), /dev/zero
+// never end); outputs may be missing, else must be of their kind, and their first existing parent
+// must be a folder.
+enum class PathKind { InputFile, InputDir, InputFileOrDir, OutputFile, OutputDir };
+// A path argument (str, bytes or os.PathLike): TypeError naming `what` for other types, ValueError
+// for a NUL byte or a path of the wrong kind, FileNotFound for a missing input.
+fs::path to_path(const py::handle& obj, const std::string& what, PathKind kind);
+
+// Scalar arguments taken as py::object (None has a meaning there): TypeError naming `what` for
+// other types, ValueError for integers outside int64.
+std::string str_arg(const py::handle& obj, const std::string& what);
+int64_t int_arg(const py::handle& obj, const std::string& what);
 
 // nlohmann JSON <-> Python objects (dicts, lists, numbers, strings, None).
 py::object json_to_py(const Json& j);
@@ -71,12 +97,15 @@ py::dict mesh_to_py(const Mesh& mesh);
 // B is the largest row count given, else `default_batch`. Widths: betas / expression up to the
 // model's components (any width without a model; default widths when missing), hands
 // widths.hands, the rest 3 or 63.
-// ValueError names the key, the expected and the actual shape.
+// ValueError names the key, the expected and the actual shape. Before allocating, MemoryNeeded
+// when B rows of the parameters plus `bytes_per_row` (what the caller allocates per row) exceed
+// the memory available; the message names the key that set B (or `batch_from` when none did).
 struct ParamWidths {
   int64_t betas = 10, expression = 10, hands = 45;
 };
 body::SmplxParams params_from_py(const py::dict& kwargs, const body::SmplxModel* model, const ParamWidths& widths,
-                                 int64_t default_batch, const std::string& what);
+                                 int64_t default_batch, const std::string& what, double bytes_per_row = 0,
+                                 const std::string& batch_from = "the default batch size");
 // The X-Humans keys of SmplxParams, in file order.
 const std::vector<std::string>& param_keys();
 py::dict params_to_py(const body::SmplxParams& params);

@@ -2,6 +2,7 @@
 // what eval writes to metrics.json (rows of CD / CD-MAX / NC / IoU per frame, method and region)
 // plus the mean table as markdown.
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include <algorithm>
 
@@ -19,15 +20,20 @@ namespace {
 
 py::dict evaluate(const Avatar& a, const py::object& subject_obj, const std::string& split, const std::string& frames,
                   const std::string& mesher, int samples, int iou_grid, uint64_t seed, bool baselines) {
-  const fs::path subject_dir = to_path(subject_obj, "spa.evaluate subject", true);
+  const fs::path subject_dir = to_path(subject_obj, "spa.evaluate subject", PathKind::InputDir);
   if (split != "train" && split != "test")
     throw py::value_error(fmt::format("spa.evaluate: split '{}' (valid: train, test)", split));
-  if (samples < 1 || iou_grid < 2)
-    throw py::value_error(fmt::format("spa.evaluate: samples = {}, iou_grid = {} (samples >= 1, iou_grid >= 2)", samples,
-                                      iou_grid));
+  if (samples < 1 || iou_grid < 2 || iou_grid > 1024)
+    throw py::value_error(fmt::format("spa.evaluate: samples = {}, iou_grid = {} (samples >= 1, iou_grid 2..1024)",
+                                      samples, iou_grid));
+  // Per frame and mesh pair: the samples of both meshes (points, normals, faces, distances) and the
+  // IoU grid's cells (one byte each, both meshes).
+  require_memory(double(samples) * 2 * 64 + 2.0 * double(iou_grid) * iou_grid * iou_grid,
+                 fmt::format("spa.evaluate: samples = {}, iou_grid = {}", samples, iou_grid));
   const auto names = mesh::mesher_names();
   if (std::find(names.begin(), names.end(), mesher) == names.end())
-    throw py::value_error(fmt::format("spa.evaluate: unknown mesher '{}'", mesher));
+    throw py::value_error(fmt::format("spa.evaluate mesher: unknown mesher {} (valid: {})",
+                                      py::repr(py::str(mesher)).cast<std::string>(), fmt::join(names, ", ")));
   pipeline::EvalOptions o;
   o.split = split;
   try {
@@ -62,7 +68,9 @@ void bind_evaluate(py::module_& m) {
 Returns metrics.json's content: {'rows': [{'frame', 'method' (avatar | smplx | scan-points),
 'region' (all | hands | face), 'cd_mm', 'cd_max_mm', 'nc', 'iou', 'bbox_iou', 'seconds',
 'iou_cells', 'detached' (mesh pieces apart from the largest, in the region), 'train_pose_deg' (mean
-body-joint rotation to the nearest training pose of the subject; -1: no train split)}], 'train_seconds'}, plus 'markdown' (the mean table). frames: a range 'A:B'.)");
+body-joint rotation to the nearest training pose of the subject; -1: no train split)}], 'train_seconds'}, plus 'markdown' (the mean table). subject: an X-Humans subject folder; split: train | test;
+frames: a range 'A:B' (B exclusive, either side may be empty); samples >= 1 and iou_grid 2..1024
+(MemoryError when they cannot fit); seed an int >= 0.)");
 }
 
 }  // namespace spa::python

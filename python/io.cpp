@@ -38,7 +38,7 @@ py::object pickle_to_py(const io::PyValue& v) {
 }
 
 py::dict read_npz(const py::object& path_obj) {
-  const fs::path path = to_path(path_obj, "spa.io.read_npz path", true);
+  const fs::path path = to_path(path_obj, "spa.io.read_npz path", PathKind::InputFile);
   io::NpzMap arrays;
   {
     py::gil_scoped_release release;
@@ -50,18 +50,22 @@ py::dict read_npz(const py::object& path_obj) {
 }
 
 void write_npz(const py::object& path_obj, const py::dict& arrays, bool compress) {
-  const fs::path path = to_path(path_obj, "spa.io.write_npz path", false);
+  const fs::path path = to_path(path_obj, "spa.io.write_npz path", PathKind::OutputFile);
   io::NpzMap map;
   for (auto kv : arrays) {
     const auto name = py::str(kv.first).cast<std::string>();
-    map[name] = numpy_to_npy(kv.second, "spa.io.write_npz '" + name + "'");
+    // A member name is a file name inside the zip: "../x" or "a/b" would be a path to unzip tools.
+    if (name.empty() || name.find_first_of(std::string("/\\\0", 3)) != std::string::npos || name == "." || name == "..")
+      throw py::value_error(fmt::format("spa.io.write_npz arrays: name {} is not a plain file name (no '/', '\\', "
+                                        "NUL, not empty)", py::repr(kv.first).cast<std::string>()));
+    map[name] = numpy_to_npy(kv.second, "spa.io.write_npz arrays['" + name + "']");
   }
   py::gil_scoped_release release;
   io::write_npz(path, map, compress);
 }
 
 py::object read_pickle(const py::object& path_obj) {
-  const fs::path path = to_path(path_obj, "spa.io.read_pickle path", true);
+  const fs::path path = to_path(path_obj, "spa.io.read_pickle path", PathKind::InputFile);
   io::PyValue v;
   {
     py::gil_scoped_release release;
@@ -71,7 +75,7 @@ py::object read_pickle(const py::object& path_obj) {
 }
 
 py::dict read_ply(const py::object& path_obj) {
-  const fs::path path = to_path(path_obj, "spa.io.read_ply path", true);
+  const fs::path path = to_path(path_obj, "spa.io.read_ply path", PathKind::InputFile);
   Mesh mesh;
   {
     py::gil_scoped_release release;
@@ -81,7 +85,7 @@ py::dict read_ply(const py::object& path_obj) {
 }
 
 void write_ply(const py::object& path_obj, const py::object& mesh_obj, bool binary) {
-  const fs::path path = to_path(path_obj, "spa.io.write_ply path", false);
+  const fs::path path = to_path(path_obj, "spa.io.write_ply path", PathKind::OutputFile);
   const Mesh mesh = mesh_from_py(mesh_obj, "spa.io.write_ply mesh");
   py::gil_scoped_release release;
   io::write_ply(path, mesh, binary);
@@ -94,18 +98,21 @@ void bind_io(py::module_& m) {
   // `from spa.io import read_ply` needs the submodule in sys.modules.
   py::module_::import("sys").attr("modules")["spa.io"] = io;
   io.def("read_npz", &read_npz, py::arg("path"),
-         "Reads an .npz: {name: ndarray} with the stored dtypes (object arrays are skipped).");
+         "Reads an .npz (path: str, bytes or os.PathLike naming a regular file): {name: ndarray} with the stored "
+         "dtypes (object arrays are skipped).");
   io.def("write_npz", &write_npz, py::arg("path"), py::arg("arrays"), py::arg("compress") = true,
-         "Writes {name: array_like} (numeric or bool) as an .npz that numpy.load reads.");
+         "Writes {name: array_like} (numeric or bool arrays of any shape and layout, up to 32 dimensions; names "
+         "without '/', '\\' or NUL) as an .npz that numpy.load reads. path must not be a folder, FIFO or device.");
   io.def("read_pickle", &read_pickle, py::arg("path"),
          "Reads a pickle of data (dicts, lists, numbers, strings, numpy arrays, scipy sparse made dense) without "
-         "running code: other globals raise spa.Error.");
+         "running code: other globals raise spa.Error. path names a regular file.");
   io.def("read_ply", &read_ply, py::arg("path"),
          "Reads a PLY mesh or point cloud: {'vertices': (V, 3) float32, 'faces': (F, 3) int64, and when present "
          "'normals' (V, 3) float32, 'colors' (V, 3) uint8, 'labels' (V,) int32}.");
   io.def("write_ply", &write_ply, py::arg("path"), py::arg("mesh"), py::arg("binary") = true,
          "Writes a PLY: mesh is a dict as read_ply returns, a tuple (V, F[, colours]) as Avatar.mesh returns, or "
-         "(N, 3) points. Colours are uint8 0..255 or floats 0..1.");
+         "(N, 3) points. Vertices and normals (V, 3) finite real numbers (any float or int dtype, any layout), faces "
+         "(F, 3) integers in 0..V-1, colours (V, 3) uint8 0..255 or floats 0..1, labels (V,) int32-range integers.");
 }
 
 }  // namespace spa::python

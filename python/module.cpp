@@ -23,14 +23,19 @@ PYBIND11_MODULE(spa, m) {
         if (level == "quiet") spa::log::set_level(spa::log::Level::Quiet);
         else if (level == "normal") spa::log::set_level(spa::log::Level::Normal);
         else if (level == "verbose") spa::log::set_level(spa::log::Level::Verbose);
-        else throw py::value_error("spa.set_log_level: '" + level + "' (valid: quiet, normal, verbose)");
+        else throw py::value_error("spa.set_log_level level: " + py::repr(py::str(level)).cast<std::string>() +
+                                   " (valid: quiet, normal, verbose)");
       },
-      py::arg("level"), "spa's log lines on stderr: quiet | normal | verbose (the CLI's --quiet / --verbose).");
+      py::arg("level"), "spa's log lines on stderr: level a str, quiet | normal | verbose (the CLI's --quiet / --verbose).");
   m.def(
       "set_threads", [](int n) {
-        if (n < 0) throw py::value_error("spa.set_threads: " + std::to_string(n) + " (0 = all hardware threads)");
+        // More threads than this only thrash (and OpenMP aborts when it cannot create them).
+        constexpr int kMaxThreads = 1024;
+        if (n < 0 || n > kMaxThreads)
+          throw py::value_error("spa.set_threads n: " + std::to_string(n) + " (0 = all hardware threads, at most " +
+                                std::to_string(kMaxThreads) + ")");
         spa::configure_runtime({n});
       },
-      py::arg("n"), "LibTorch and OpenMP threads spa uses (0 = all hardware threads).");
+      py::arg("n"), "LibTorch and OpenMP threads spa uses: n an int in 0..1024 (0 = all hardware threads).");
   m.def("get_threads", &spa::runtime_threads);
 }

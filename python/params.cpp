@@ -14,8 +14,11 @@ namespace spa::python {
 namespace {
 
 py::dict load_params(const py::object& path_obj, const py::object& model_obj) {
-  const fs::path path = to_path(path_obj, "spa.load_params path", true);
+  const fs::path path = to_path(path_obj, "spa.load_params path", PathKind::InputFile);
   if (!model_obj.is_none()) {
+    if (!py::isinstance<BodyModel>(model_obj))
+      throw py::type_error(fmt::format("spa.load_params model: expected None or a spa.BodyModel, got {}",
+                                       py::str(py::type::handle_of(model_obj).attr("__name__")).cast<std::string>()));
     const auto& model = model_obj.cast<const BodyModel&>();
     body::SmplxParams p;
     {
@@ -51,10 +54,10 @@ py::dict load_params(const py::object& path_obj, const py::object& model_obj) {
 }
 
 void save_params(const py::object& path_obj, const py::dict& params) {
-  const fs::path path = to_path(path_obj, "spa.save_params path", false);
+  const fs::path path = to_path(path_obj, "spa.save_params path", PathKind::OutputFile);
   const std::string ext = path.extension().string();
   if (ext != ".pkl" && ext != ".npz" && ext != ".json")
-    throw py::value_error(fmt::format("spa.save_params: '{}' has extension '{}', expected .pkl, .npz or .json",
+    throw py::value_error(fmt::format("spa.save_params path: '{}' has extension '{}', expected .pkl, .npz or .json",
                                       path.string(), ext));
   // Any betas / expression width a file may hold; the X-Humans widths for the rest.
   ParamWidths widths;
@@ -62,12 +65,16 @@ void save_params(const py::object& path_obj, const py::dict& params) {
   for (auto kv : params) kw[kv.first] = kv.second;
   const auto width_of = [&](const char* key, int64_t fallback) {
     if (!kw.contains(key) || kw[key].is_none()) return fallback;
-    const auto a = float_array(kw[key], std::string("spa.save_params ") + key);
+    const auto a = float_array(kw[key], std::string("spa.save_params params: ") + key);
     return a.ndim() >= 1 ? static_cast<int64_t>(a.shape(a.ndim() - 1)) : int64_t{0};
   };
   widths.betas = width_of("betas", 10);
   widths.expression = width_of("expression", 10);
-  const body::SmplxParams p = params_from_py(kw, nullptr, widths, 1, "spa.save_params:");
+  // Per row beyond the float32 tensors: the writer's copy and the file image in memory (JSON text:
+  // about 24 bytes a number).
+  const double row_values = static_cast<double>(widths.betas + widths.expression + 2 * widths.hands + 63 + 5 * 3);
+  const body::SmplxParams p = params_from_py(kw, nullptr, widths, 1, "spa.save_params params:",
+                                             row_values * (ext == ".json" ? 24 : 8), "1 row");
   py::gil_scoped_release release;
   if (ext == ".pkl") body::save_params_pkl(path, p);
   else if (ext == ".npz") body::save_params_npz(path, p);
@@ -80,13 +87,17 @@ void bind_params(py::module_& m) {
   m.def("load_params", &load_params, py::arg("path"), py::arg("model") = py::none(),
         R"(Reads SMPL-X parameters (.pkl / .json / .npz with the X-Humans keys) with spa's reader.
 
+path: a regular file (str, bytes or os.PathLike); model: None or a BodyModel.
 Returns {key: (B, N) float32}. Without model: the keys the file holds; with a BodyModel: every key,
 missing ones zero, betas / expression widened to the model's defaults (what `spa pose` poses).
 Bad sizes and NaN / inf in the file raise spa.Error naming the file and key.)");
   m.def("save_params", &save_params, py::arg("path"), py::arg("params"),
         R"(Writes {key: (B, N) or (N,) array} as .pkl (the X-Humans layout), .npz or .json by extension.
 
-Missing keys are written as zeros; the widths are checked (hands 45, body_pose 63, the rest 3).)");
+params: a dict with str keys (the X-Humans names); values array_likes of finite real numbers (any
+float or int dtype and layout), (N,), (B, N) or (B, N/3, 3). Missing keys are written as zeros; the
+widths are checked (hands 45, body_pose 63, betas / expression any, the rest 3). path: a new file
+or a regular file (not a folder, FIFO or device).)");
 }
 
 }  // namespace spa::python

@@ -2,6 +2,7 @@
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 
+#include <cmath>
 #include <cstring>
 
 #include "bindings.h"
@@ -15,14 +16,29 @@ namespace {
 py::array render(const py::object& mesh_obj, int width, int height, const std::string& color, float yaw, float pitch,
                  float fov, int supersample, const std::array<int, 3>& background) {
   const Mesh mesh = mesh_from_py(mesh_obj, "spa.render mesh");
+  if (mesh.num_vertices() == 0) throw py::value_error("spa.render mesh: no vertices (nothing to frame)");
+  // The camera frames the box in float32: its extent must be finite there too.
+  const Eigen::Array3f lo = mesh.vertices.colwise().minCoeff().transpose().array();
+  const Eigen::Array3f hi = mesh.vertices.colwise().maxCoeff().transpose().array();
+  if (!((hi - lo).isFinite().all()) || !std::isfinite((hi - lo).matrix().norm()))
+    throw py::value_error(fmt::format("spa.render mesh: the vertices span ({}, {}, {}) .. ({}, {}, {}), too wide for "
+                                      "float32", lo.x(), lo.y(), lo.z(), hi.x(), hi.y(), hi.z()));
   if (width < 1 || height < 1 || width > 16384 || height > 16384)
-    throw py::value_error(fmt::format("spa.render: size {}x{} (each side 1..16384)", width, height));
+    throw py::value_error(fmt::format("spa.render: width x height = {}x{} (each side 1..16384)", width, height));
   const auto& modes = render::color_modes();
   if (std::find(modes.begin(), modes.end(), color) == modes.end())
     throw py::value_error(fmt::format("spa.render: color '{}' (valid: {})", color, fmt::join(modes, ", ")));
   if (!(fov >= 0 && fov < 180) || supersample < 1 || supersample > 8)
     throw py::value_error(fmt::format("spa.render: fov = {} (0..180, 0 = orthographic), supersample = {} (1..8)", fov,
                                       supersample));
+  if (!std::isfinite(yaw) || !std::isfinite(pitch))
+    throw py::value_error(fmt::format("spa.render: yaw = {}, pitch = {} (finite degrees)", yaw, pitch));
+  // Each ray is traced on the CPU: past a billion (32768^2) the call would run for hours.
+  const double rays = double(width) * height * supersample * supersample;
+  if (rays > double(1 << 30))
+    throw py::value_error(fmt::format("spa.render: width x height x supersample^2 = {}x{}x{}^2 = {:.3g} rays (at most "
+                                      "2^30 = 1073741824)", width, height, supersample, rays));
+  require_memory(2.0 * width * height * 3, fmt::format("spa.render: a {}x{} image (width x height)", width, height));
   render::RenderOptions o;
   o.width = width;
   o.height = height;
@@ -54,7 +70,11 @@ void bind_render(py::module_& m) {
         py::arg("supersample") = 2, py::arg("background") = std::array<int, 3>{255, 255, 255},
         R"(Renders a mesh (a dict as spa.io.read_ply returns, a tuple (V, F[, colours]) as Avatar.mesh
 returns) or points ((N, 3), or a mesh without faces) to an (height, width, 3) uint8 RGB image.
-color: vertex | texture | labels | normals | grey; yaw / pitch in degrees; fov vertical degrees.)");
+Vertices (V, 3) finite real numbers (any float or int dtype and layout), faces (F, 3) integers in
+0..V-1, colours (V, 3) uint8 or floats 0..1. width, height 1..16384 and supersample 1..8 with
+width x height x supersample^2 at most 2^30 rays; color: vertex | texture | labels | normals |
+grey; yaw / pitch finite degrees; fov vertical degrees in 0..180 (0 = orthographic); background
+three ints 0..255.)");
 }
 
 }  // namespace spa::python

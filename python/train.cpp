@@ -20,7 +20,7 @@ namespace spa::python {
 namespace {
 
 train::TrainOptions resolve_options(const py::object& preset_obj, const py::object& config_obj) {
-  const std::string preset = preset_obj.is_none() ? "" : preset_obj.cast<std::string>();
+  const std::string preset = preset_obj.is_none() ? "" : str_arg(preset_obj, "spa.train preset");
   const auto names = train::TrainOptions::preset_names();
   if (!preset.empty() && std::find(names.begin(), names.end(), preset) == names.end())
     throw py::value_error(fmt::format("spa.train: unknown preset '{}' (valid: {})", preset, fmt::join(names, ", ")));
@@ -29,14 +29,19 @@ train::TrainOptions resolve_options(const py::object& preset_obj, const py::obje
   if (py::isinstance<py::dict>(config_obj)) {
     config = py_to_json(config_obj, what);
   } else if (!config_obj.is_none()) {
-    const fs::path path = to_path(config_obj, what, true);
+    const fs::path path = to_path(config_obj, what, PathKind::InputFile);
     config = read_json_file(path);
+    if (!config.is_object())
+      throw py::value_error(fmt::format("spa.train config: '{}' holds a JSON {}, expected an object", path.string(),
+                                        config.type_name()));
     what = path.string();
   }
   try {
     return train::TrainOptions::resolve(preset, config, what);
   } catch (const Error& e) {
     throw py::value_error(e.what());  // unknown keys, wrong types: a bad argument
+  } catch (const Json::exception& e) {
+    throw py::value_error(fmt::format("{}: {}", what, e.what()));  // a value nlohmann cannot convert
   }
 }
 
@@ -45,17 +50,22 @@ py::dict train_avatar(const py::object& model_obj, const py::object& subject_obj
                       const py::object& seed, bool resume, const py::object& stop_after, bool force) {
   auto options = resolve_options(preset, config);
   if (!seed.is_none()) {
-    const auto s = seed.cast<int64_t>();
+    const auto s = int_arg(seed, "spa.train seed");
     if (s < 0) throw py::value_error(fmt::format("spa.train: seed = {} (must be >= 0)", s));
     options.seed = static_cast<uint64_t>(s);
   }
-  if (!stop_after.is_none()) options.stop_after = stop_after.cast<int64_t>();
+  if (!stop_after.is_none()) {
+    options.stop_after = int_arg(stop_after, "spa.train stop_after");
+    if (options.stop_after < 0)
+      throw py::value_error(fmt::format("spa.train: stop_after = {} (must be >= 0; None runs to the end)",
+                                        options.stop_after));
+  }
   if (!progress.is_none() && !PyCallable_Check(progress.ptr()))
     throw py::type_error("spa.train: progress must be callable (it gets a dict per step)");
 
   train::TrainRequest req;
-  req.subject = to_path(subject_obj, "spa.train subject", true);
-  req.out = to_path(out_obj, "spa.train out", false);
+  req.subject = to_path(subject_obj, "spa.train subject", PathKind::InputDir);
+  req.out = to_path(out_obj, "spa.train out", PathKind::OutputDir);
   req.resume = resume;
   req.force = force;
   std::shared_ptr<const body::SmplxModel> owned;
@@ -65,7 +75,7 @@ py::dict train_avatar(const py::object& model_obj, const py::object& subject_obj
     model = &bm.model;
     req.model_path = bm.path;
   } else {
-    req.model_path = to_path(model_obj, "spa.train model", true);
+    req.model_path = to_path(model_obj, "spa.train model", PathKind::InputFile);
   }
 
   std::unique_ptr<py::error_already_set> pending;  // raised by progress or a signal handler
@@ -128,7 +138,8 @@ model: a BodyModel or a model file; out: the avatar folder, new or empty (a non-
 refused; force=True replaces an earlier spa train output there, a folder with avatar.json,
 train_config.json or checkpoint.pt, removed whole). preset: tiny | demo | cpu | paper
 (default: the config's "preset", else cpu); config: a dict or JSON file patched over the preset
-(train_config.json's keys). progress(info) is called after every step with {'stage', 'step',
+(train_config.json's keys, JSON values: no NaN or inf). seed, stop_after: None or an int >= 0.
+progress(info) is called after every step with {'stage', 'step',
 'stage_steps', 'done', 'total', 'loss': {term: value}}; returning False stops the run.
 Ctrl-C or an exception from progress stops at a checkpoint, then is re-raised; resume=True
 continues from out/checkpoint.pt. Returns {'completed', 'steps_done', 'steps_total', 'seconds',

@@ -1,10 +1,14 @@
 #include "spa/core/fs.h"
 
+#include <fcntl.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <atomic>
+#include <cerrno>
 #include <cstdio>
+#include <cstring>
 #include <fstream>
 
 #include "spa/core/error.h"
@@ -13,15 +17,31 @@
 namespace spa {
 
 std::vector<uint8_t> read_file_bytes(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  SPA_CHECK(in.good(), "cannot open '{}' for reading: {}", path.string(),
-            fs::exists(path) ? "permission denied or not a file" : "no such file");
-  in.seekg(0, std::ios::end);
-  const auto size = static_cast<size_t>(in.tellg());
-  in.seekg(0);
+  // O_NONBLOCK: opening a FIFO does not wait for a writer; then only regular files are read (a FIFO
+  // or a device such as /dev/zero would block or never end, a directory has no bytes).
+  const int fd = ::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC);
+  SPA_CHECK(fd >= 0, "cannot open '{}' for reading: {}", path.string(),
+            errno == ENOENT ? "no such file" : std::strerror(errno));
+  struct Closer {
+    int fd;
+    ~Closer() { ::close(fd); }
+  } closer{fd};
+  struct stat st {};
+  SPA_CHECK(::fstat(fd, &st) == 0, "cannot stat '{}': {}", path.string(), std::strerror(errno));
+  SPA_CHECK(S_ISREG(st.st_mode), "cannot read '{}': it is {}, not a regular file", path.string(),
+            S_ISDIR(st.st_mode) ? "a directory" : S_ISFIFO(st.st_mode) ? "a FIFO" : S_ISCHR(st.st_mode) ? "a character device"
+            : S_ISBLK(st.st_mode) ? "a block device" : S_ISSOCK(st.st_mode) ? "a socket" : "a special file");
+  const auto size = static_cast<size_t>(st.st_size);
   std::vector<uint8_t> bytes(size);
-  if (size) in.read(reinterpret_cast<char*>(bytes.data()), static_cast<std::streamsize>(size));
-  SPA_CHECK(in.good() || size == 0, "error while reading '{}'", path.string());
+  size_t got = 0;
+  while (got < size) {
+    const ssize_t n = ::read(fd, bytes.data() + got, size - got);
+    if (n < 0 && errno == EINTR) continue;
+    SPA_CHECK(n >= 0, "error while reading '{}': {}", path.string(), std::strerror(errno));
+    if (n == 0) break;  // shrunk while reading
+    got += static_cast<size_t>(n);
+  }
+  bytes.resize(got);
   return bytes;
 }
 

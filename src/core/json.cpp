@@ -21,10 +21,17 @@ Json merge_patch(Json base, const Json& patch) {
   return base;
 }
 
+// Deeper documents are refused while parsing (the parser itself keeps its own stack): merge_patch,
+// dump and comparison recurse once per level, and a file nested 100000 deep overflowed the stack.
+constexpr int kMaxJsonDepth = 512;
+
 Json read_json_file(const fs::path& path) {
   const std::string text = read_file_text(path);
   try {
-    return Json::parse(text);
+    return Json::parse(text, [&](int depth, Json::parse_event_t, Json&) {
+      SPA_CHECK(depth <= kMaxJsonDepth, "'{}' nests deeper than {} levels", path.string(), kMaxJsonDepth);
+      return true;
+    });
   } catch (const Json::parse_error& e) {
     SPA_THROW("'{}' is not valid JSON: {}", path.string(), e.what());
   }
