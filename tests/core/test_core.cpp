@@ -1,5 +1,6 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+#include <sys/stat.h>
 
 #include <chrono>
 #include <fstream>
@@ -50,6 +51,40 @@ TEST(Fs, MissingFileNamesPath) {
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("/nonexistent/x.bin"), std::string::npos);
   }
+}
+
+// Only regular files are read: a FIFO would block open(), /dev/zero never end, and a folder's size
+// read as 2^63 bytes (std::bad_alloc). Each is refused at once, naming the path.
+TEST(Fs, ReadsRegularFilesOnly) {
+  test::TempDir dir;
+  const auto fifo = dir / "pipe.npz";
+  ASSERT_EQ(mkfifo(fifo.c_str(), 0600), 0);
+  fs::create_directory(dir / "folder.npz");
+  for (const fs::path& p : {fifo, dir / "folder.npz", fs::path("/dev/zero")}) {
+    try {
+      read_file_bytes(p);
+      FAIL() << p;
+    } catch (const Error& e) {
+      EXPECT_THAT(e.what(), ::testing::HasSubstr(p.string()));
+      EXPECT_THAT(e.what(), ::testing::HasSubstr("not a regular file"));
+    }
+  }
+  write_text_atomic(dir / "a.txt", "abc");
+  EXPECT_EQ(read_file_text(dir / "a.txt"), "abc");
+}
+
+// Nesting past 512 levels is refused while parsing (merge_patch recursed once a level and a
+// 100000-deep config overflowed the stack); 512 levels still read.
+TEST(Json, DeepNestingIsRefused) {
+  test::TempDir dir;
+  std::string deep;
+  for (int i = 0; i < 100000; ++i) deep += "{\"a\":";
+  deep += "1" + std::string(100000, '}');
+  write_text_atomic(dir / "deep.json", deep);
+  EXPECT_THAT([&] { read_json_file(dir / "deep.json"); },
+              ::testing::ThrowsMessage<Error>(::testing::HasSubstr("nests deeper than 512 levels")));
+  write_text_atomic(dir / "ok.json", std::string(511, '[') + std::string(511, ']'));
+  EXPECT_TRUE(read_json_file(dir / "ok.json").is_array());
 }
 
 // The rule of every verb with a folder output (fs.h require_new_or_empty_output_dir).
