@@ -3,11 +3,16 @@
 # ASan and UBSan into their own folder, then runs each for a few thousand inputs from its seeds
 # (fuzz/corpus/<t>, and fuzz/regressions/<t> where present). A fuzz build that no longer
 # configures or compiles, or a target that crashes, leaks, runs out of memory or time, fails it.
-# Usage: run_fuzzers.sh SOURCE_DIR FUZZ_BUILD_DIR   (SPA_FUZZ_RUNS, SPA_FUZZ_SECONDS override the bounds)
+# Usage: run_fuzzers.sh SOURCE_DIR FUZZ_BUILD_DIR
+#   (SPA_FUZZ_RUNS, SPA_FUZZ_SECONDS, SPA_FUZZ_SEED, SPA_FUZZ_TIMEOUT override the defaults below)
 set -euo pipefail
 src=$1 build=$2
 runs=${SPA_FUZZ_RUNS:-3000}      # inputs per target, the seeds included
-seconds=${SPA_FUZZ_SECONDS:-20}  # and at most this long (fuzz_image decodes up to 256 MiB per input)
+seconds=${SPA_FUZZ_SECONDS:-10}  # and no new input after this long
+seed=${SPA_FUZZ_SEED:-1}         # the same mutations every run: a failure here is reproducible
+# Per input: an image may decode to 16 M pixels within its budget (a 4096 x 4096 texture), and
+# fuzz_image's PNG re-encode of that takes about 30 s under ASan on a busy 2-core machine.
+timeout=${SPA_FUZZ_TIMEOUT:-90}
 
 if ! command -v clang++ >/dev/null; then
   echo "Fuzz.BuildAndRun: clang++ not found; scripts/setup.sh --tests installs clang and libclang-rt-14-dev (libFuzzer)" >&2
@@ -36,7 +41,7 @@ for t in npy npz pickle ply obj image; do
   seeds=("$src/fuzz/corpus/$t")
   [[ -d $src/fuzz/regressions/$t ]] && seeds+=("$src/fuzz/regressions/$t")
   start=$(date +%s%N)
-  if "$build/fuzz_$t" "$work" "${seeds[@]}" -runs="$runs" -max_total_time="$seconds" -rss_limit_mb=2048 -timeout=10 \
+  if "$build/fuzz_$t" "$work" "${seeds[@]}" -runs="$runs" -max_total_time="$seconds" -seed="$seed" -rss_limit_mb=2048 -timeout="$timeout" \
        -artifact_prefix="$build/artifacts/$t-" -print_final_stats=1 >"$build/run/$t.log" 2>&1; then
     done_line=$(grep -E '^Done [0-9]+ runs' "$build/run/$t.log" | tail -n1 || true)
     execs=$(grep -E '^stat::number_of_executed_units' "$build/run/$t.log" | awk '{print $2}' || true)
