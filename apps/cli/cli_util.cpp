@@ -53,8 +53,12 @@ std::shared_ptr<dist::ProcessGroup> join_dist_group(const DistOptions& options, 
   const auto env = dist::read_dist_env(dist::process_env(), options.dist);
   if (!env) return nullptr;
   auto group = dist::ProcessGroup::join(*env, std::chrono::milliseconds(static_cast<int64_t>(options.timeout_s * 1000)));
-  log::info("rank {} of {} ({} variables, master {}:{})", group->rank(), group->size(), env->source,
-            env->master_addr.empty() ? "-" : env->master_addr, env->master_port);
+  if (!env->rendezvous_file.empty())
+    log::info("rank {} of {} ({} variables, rendezvous file {})", group->rank(), group->size(), env->source,
+              env->rendezvous_file);
+  else
+    log::info("rank {} of {} ({} variables, master {}:{})", group->rank(), group->size(), env->source,
+              env->master_addr.empty() ? "-" : env->master_addr, env->master_port);
   // One voice: the other ranks print warnings and errors only (launch prefixes their lines).
   if (!group->lead() && !common.verbose) log::set_level(log::Level::Quiet);
   return group;

@@ -1,19 +1,23 @@
-// spa launch --nproc N [--port P] -- VERB [options]: runs N ranks of one verb on this machine
-// (issue #17), the local stand-in for torchrun: each rank gets RANK, WORLD_SIZE, LOCAL_RANK and
-// MASTER_ADDR=127.0.0.1 / MASTER_PORT (a free port unless given), its output is forwarded line
-// by line with a "[rank r]" prefix, and when one rank fails the others are stopped and launch
-// exits with that rank's code.
-#include <arpa/inet.h>
-#include <netinet/in.h>
+// spa launch --nproc N -- VERB [options]: runs N ranks of one verb on this machine (issue #17),
+// the local stand-in for torchrun: each rank gets RANK, WORLD_SIZE, LOCAL_RANK and
+// SPA_RENDEZVOUS_FILE, its output is forwarded line by line with a "[rank r]" prefix, and when
+// one rank fails the others are stopped and launch exits with that rank's code.
+//
+// The ranks meet in c10d's FileStore on a file in a folder of mode 0700 that launch makes
+// (mkdtemp) and removes when the ranks have ended, not in a TCPStore: LibTorch 1.13's TCPStore
+// listens on every interface without authentication, so any host that reaches this machine could
+// join or disturb the group. Gloo's pairs then bind to 127.0.0.1.
 #include <poll.h>
 #include <signal.h>
-#include <sys/socket.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
+#include <filesystem>
 #include <map>
 
 #include "spa/cli/cli_util.h"
@@ -25,20 +29,32 @@ extern char** environ;
 namespace spa::cli {
 namespace {
 
-// A port the kernel reports free on 127.0.0.1 now (bound to port 0, then released).
-int free_port() {
-  const int s = socket(AF_INET, SOCK_STREAM, 0);
-  SPA_CHECK(s >= 0, "launch: cannot open a socket to find a free port ({})", std::strerror(errno));
-  sockaddr_in a{};
-  a.sin_family = AF_INET;
-  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  socklen_t len = sizeof(a);
-  const bool ok = bind(s, reinterpret_cast<sockaddr*>(&a), sizeof(a)) == 0 &&
-                  getsockname(s, reinterpret_cast<sockaddr*>(&a), &len) == 0;
-  close(s);
-  SPA_CHECK(ok, "launch: cannot find a free port on 127.0.0.1 ({}); pass --port", std::strerror(errno));
-  return ntohs(a.sin_port);
-}
+// The private folder of the rendezvous file: mode 0700 from mkdtemp, removed with what is in it
+// (the file store) when launch returns, also after an error or an interrupt.
+class RendezvousFolder {
+ public:
+  RendezvousFolder() {
+    const char* tmp = std::getenv("TMPDIR");
+    std::string tmpl = std::string(tmp && *tmp ? tmp : "/tmp") + "/spa-launch-XXXXXX";
+    SPA_CHECK(mkdtemp(tmpl.data()) != nullptr, "launch: cannot make a private folder for the rendezvous from {} ({}): "
+              "set TMPDIR to a writable folder", tmpl, std::strerror(errno));
+    dir_ = tmpl;
+  }
+  ~RendezvousFolder() {
+    std::error_code ec;
+    std::filesystem::remove_all(dir_, ec);
+  }
+  RendezvousFolder(const RendezvousFolder&) = delete;
+  RendezvousFolder& operator=(const RendezvousFolder&) = delete;
+  std::string file() const { return (dir_ / "rendezvous").string(); }
+
+ private:
+  std::filesystem::path dir_;
+};
+
+// SIGINT / SIGTERM / SIGHUP to launch: stop the ranks and clean up instead of dying at once.
+volatile sig_atomic_t g_stop_signal = 0;
+void on_stop_signal(int sig) { g_stop_signal = sig; }
 
 std::string self_exe() {
   char buf[4096];
@@ -64,18 +80,18 @@ void forward(int r, const std::string& line) {
 int verb_launch(const Args& args) {
   const auto dash = std::find(args.begin(), args.end(), "--");
   const Args own(args.begin(), dash), command(dash == args.end() ? dash : dash + 1, args.end());
-  CLI::App app{"Run N ranks of a verb on this machine (127.0.0.1), as torchrun would: spa launch --nproc 2 -- "
-               "train --model M --subject S --out A --threads 1. Output lines carry a [rank r] prefix; if a rank "
-               "fails the others are stopped and launch exits with its code.",
+  CLI::App app{"Run N ranks of a verb on this machine, as torchrun would: spa launch --nproc 2 -- "
+               "train --model M --subject S --out A --threads 1. The ranks meet through a file in a private "
+               "folder (SPA_RENDEZVOUS_FILE), so no port is opened to other machines. Output lines carry a [rank r] "
+               "prefix; if a rank fails the others are stopped and launch exits with its code.",
                "spa launch"};
-  int nproc = 0, port = 0;
+  int nproc = 0;
   app.add_option("--nproc", nproc, "number of ranks")->required()->check(CLI::Range(1, 256));
-  app.add_option("--port", port, "MASTER_PORT (default: a free port)")->check(CLI::Range(1, 65535));
   if (auto rc = parse_args(app, own)) return *rc;
   SPA_CHECK(!command.empty(), "launch: nothing to run: put the verb and its options after --, e.g. "
             "spa launch --nproc 2 -- train --model M --subject S --out A");
-  if (port == 0) port = free_port();
   const std::string exe = self_exe();
+  const RendezvousFolder folder;
 
   // Everything the children need is built before fork: after it only exec-safe calls.
   std::vector<std::string> argv_s{exe};
@@ -91,11 +107,17 @@ int verb_launch(const Args& args) {
   }
   base.emplace("GLOG_minloglevel", "3");  // as the `spa` front does; a value already set wins
   base.emplace("OMP_WAIT_POLICY", "passive");
-  base["MASTER_ADDR"] = "127.0.0.1";
-  base["MASTER_PORT"] = std::to_string(port);
+  // No master: an inherited MASTER_ADDR / MASTER_PORT would only suggest a port that nobody opens.
+  base.erase("MASTER_ADDR");
+  base.erase("MASTER_PORT");
+  base["SPA_RENDEZVOUS_FILE"] = folder.file();
   base["WORLD_SIZE"] = std::to_string(nproc);
   base["LOCAL_WORLD_SIZE"] = std::to_string(nproc);
 
+  struct sigaction sa{};
+  sa.sa_handler = on_stop_signal;  // a handler, not SIG_IGN: exec resets it to the default in the ranks
+  sigemptyset(&sa.sa_mask);
+  for (int sig : {SIGINT, SIGTERM, SIGHUP}) sigaction(sig, &sa, nullptr);
   std::vector<Rank> ranks(static_cast<size_t>(nproc));
   for (int r = 0; r < nproc; ++r) {
     auto env_map = base;
@@ -123,7 +145,8 @@ int verb_launch(const Args& args) {
     ranks[static_cast<size_t>(r)].pid = pid;
     ranks[static_cast<size_t>(r)].fd = fds[0];
   }
-  std::printf("[launch] %d ranks on 127.0.0.1:%d: %s\n", nproc, port, exe.c_str());
+  std::printf("[launch] %d ranks on this machine (rendezvous file %s): %s\n", nproc, folder.file().c_str(),
+              exe.c_str());
 
   int exit_code = 0, failed_rank = -1;
   std::chrono::steady_clock::time_point kill_at{};
@@ -171,6 +194,14 @@ int verb_launch(const Args& args) {
           kill_at = std::chrono::steady_clock::now() + std::chrono::seconds(10);
         }
       }
+    }
+    if (g_stop_signal && failed_rank < 0) {
+      failed_rank = nproc;  // none of the ranks: launch itself was stopped
+      exit_code = 128 + g_stop_signal;
+      std::fprintf(stderr, "[launch] %s: stopping the ranks\n", strsignal(g_stop_signal));
+      for (auto& o : ranks)
+        if (o.running) kill(o.pid, SIGTERM);
+      kill_at = std::chrono::steady_clock::now() + std::chrono::seconds(10);
     }
     bool any_running = false, any_open = false;
     for (const auto& rk : ranks) {

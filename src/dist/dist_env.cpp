@@ -57,6 +57,13 @@ std::optional<DistEnv> read_dist_env(const EnvLookup& env, bool required) {
                      fmt::format("0..{} for {}={}", d.world_size - 1, world_name, d.world_size));
   d.local_rank = local ? parse_int(local_name, *local, 0, 1 << 20, "this rank's index on its machine, at least 0") : 0;
   if (d.world_size == 1) return d;  // a group of one needs no master
+  if (const auto file = env("SPA_RENDEZVOUS_FILE")) {
+    SPA_CHECK(!file->empty(), "SPA_RENDEZVOUS_FILE is set but empty (expected the path of a new file in a folder "
+              "only you can write, shared by the ranks on this machine; or unset it to use MASTER_ADDR / MASTER_PORT)");
+    d.rendezvous_file = *file;
+    d.master_addr = "127.0.0.1";  // a file store joins only ranks of this machine: gloo's pairs stay on loopback
+    return d;
+  }
   const auto addr = env("MASTER_ADDR");
   SPA_CHECK(addr && !addr->empty(), "MASTER_ADDR is not set (expected the host name or address of the machine "
             "running rank 0, e.g. 127.0.0.1 on one machine)");

@@ -5,12 +5,18 @@
 #endif
 #include "spa/dist/process_group.h"
 
+#include <sys/stat.h>
+#include <torch/csrc/distributed/c10d/FileStore.hpp>
 #include <torch/csrc/distributed/c10d/ProcessGroupGloo.hpp>
 #include <torch/csrc/distributed/c10d/TCPStore.hpp>
+#include <unistd.h>
 
+#include <cerrno>
 #include <cstdlib>
 #include <cstring>
+#include <filesystem>
 #include <future>
+#include <mutex>
 #include <thread>
 
 #include "spa/core/error.h"
@@ -36,11 +42,36 @@ double seconds(Ms t) { return static_cast<double>(t.count()) / 1000.0; }
 
 bool is_loopback(const std::string& addr) { return addr == "127.0.0.1" || addr == "localhost" || addr == "::1"; }
 
+// A file store's folder must be writable by this user only: in a shared folder (/tmp) another
+// user could create the file first, or replace it, and join or steer the group.
+void check_private_folder(const std::string& file) {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::absolute(fs::path(file)).parent_path();
+  struct stat st{};
+  SPA_CHECK(::stat(dir.c_str(), &st) == 0 && S_ISDIR(st.st_mode), "SPA_RENDEZVOUS_FILE={}: its folder {} does not "
+            "exist ({}): make a private folder first (mktemp -d)", file, dir.string(), std::strerror(errno));
+  SPA_CHECK(st.st_uid == ::geteuid() && (st.st_mode & (S_IWGRP | S_IWOTH)) == 0, "SPA_RENDEZVOUS_FILE={}: its folder "
+            "{} is {} (mode {:o}): other users could create or replace the rendezvous file; put it in a folder only "
+            "you can write (mktemp -d makes one)", file, dir.string(),
+            st.st_uid == ::geteuid() ? "writable by other users" : "owned by another user", st.st_mode & 07777);
+}
+
+// c10d's TCPStore has no authentication, and LibTorch 1.13 binds its port on every interface
+// (MASTER_ADDR only tells the other ranks where to connect). Said once, by rank 0, which opens it.
+void warn_open_port(int port) {
+  static std::once_flag once;
+  std::call_once(once, [port] {
+    log::warn("the rendezvous port {} (c10d TCPStore, served by rank 0) accepts unauthenticated connections from "
+              "any host that can reach this machine: run multi-machine groups on a private network or firewall the "
+              "port; on one machine use `spa launch`, which meets through a private file instead", port);
+  });
+}
+
 }  // namespace
 
 struct ProcessGroup::Impl {
   DistEnv env;
-  c10::intrusive_ptr<c10d::TCPStore> store;
+  c10::intrusive_ptr<c10d::Store> store;  // a TCPStore, or a FileStore (SPA_RENDEZVOUS_FILE)
   c10::intrusive_ptr<c10d::ProcessGroupGloo> pg;
 };
 
@@ -61,32 +92,48 @@ std::shared_ptr<ProcessGroup> ProcessGroup::join(const DistEnv& env, Ms timeout)
   g->timeout_ = timeout;
   g->impl_->env = env;
   if (env.world_size == 1) return g;
-  const std::string master = fmt::format("{}:{}", env.master_addr, env.master_port);
+  const bool file = !env.rendezvous_file.empty();
+  // Where the group meets, and what every rank must agree on, for the errors below.
+  const std::string master = file ? fmt::format("the file store {}", env.rendezvous_file)
+                                  : fmt::format("{}:{}", env.master_addr, env.master_port);
+  const std::string same = file ? "SPA_RENDEZVOUS_FILE" : "MASTER_ADDR, MASTER_PORT";
 
-  c10d::TCPStoreOptions so;
-  so.port = static_cast<uint16_t>(env.master_port);
-  so.isServer = env.rank == 0;
-  so.numWorkers = env.world_size;
-  so.waitWorkers = false;  // we wait below, and can then say which ranks are missing
-  so.timeout = timeout;
-  try {
-    g->impl_->store = c10::make_intrusive<c10d::TCPStore>(env.master_addr, so);
-  } catch (const std::exception& e) {
-    const std::string m = e.what();
-    if (env.rank == 0 && contains(m, "in use"))
-      SPA_THROW("MASTER_PORT {} is in use on this machine (rank 0 serves the rendezvous there): choose another "
-                "port or stop the process that holds it", env.master_port);
-    if (env.rank != 0 && (contains(m, "timed out") || contains(m, "refused")))
-      SPA_THROW("rank {} cannot reach the master at {} within {} s: is rank 0 running there, and are MASTER_ADDR "
-                "and MASTER_PORT the same on every rank?", env.rank, master, seconds(timeout));
-    SPA_THROW("rank {} cannot join the group at {}: {}", env.rank, master, first_line(m));
+  if (file) {
+    check_private_folder(env.rendezvous_file);
+    try {
+      g->impl_->store = c10::make_intrusive<c10d::FileStore>(env.rendezvous_file, env.world_size);
+    } catch (const std::exception& e) {
+      SPA_THROW("rank {} cannot open {}: {}", env.rank, master, first_line(e.what()));
+    }
+    g->impl_->store->setTimeout(timeout);
+  } else {
+    c10d::TCPStoreOptions so;
+    so.port = static_cast<uint16_t>(env.master_port);
+    so.isServer = env.rank == 0;
+    so.numWorkers = env.world_size;
+    so.waitWorkers = false;  // we wait below, and can then say which ranks are missing
+    so.timeout = timeout;
+    try {
+      g->impl_->store = c10::make_intrusive<c10d::TCPStore>(env.master_addr, so);
+    } catch (const std::exception& e) {
+      const std::string m = e.what();
+      if (env.rank == 0 && contains(m, "in use"))
+        SPA_THROW("MASTER_PORT {} is in use on this machine (rank 0 serves the rendezvous there): choose another "
+                  "port or stop the process that holds it", env.master_port);
+      if (env.rank != 0 && (contains(m, "timed out") || contains(m, "refused")))
+        SPA_THROW("rank {} cannot reach the master at {} within {} s: is rank 0 running there, and are MASTER_ADDR "
+                  "and MASTER_PORT the same on every rank?", env.rank, master, seconds(timeout));
+      SPA_THROW("rank {} cannot join the group at {}: {}", env.rank, master, first_line(m));
+    }
+    if (env.rank == 0) warn_open_port(env.master_port);
   }
   auto& store = *g->impl_->store;
   // Each rank announces itself with its WORLD_SIZE: a duplicated RANK or mismatched sizes are
   // caught here, not as a hang inside gloo's rendezvous.
   const std::string me = fmt::format("spa/join/{}", env.rank);
   SPA_CHECK(store.add(me, 1) == 1, "RANK {} is used by two processes in the group at {}: give each process its own "
-            "RANK in 0..{}", env.rank, master, env.world_size - 1);
+            "RANK in 0..{}{}", env.rank, master, env.world_size - 1,
+            file ? " (or the file is left from an earlier run: use a new one)" : "");
   const std::string world = std::to_string(env.world_size);
   store.set(me + "/world", std::vector<uint8_t>(world.begin(), world.end()));
   std::vector<std::string> keys;
@@ -99,11 +146,11 @@ std::shared_ptr<ProcessGroup> ProcessGroup::join(const DistEnv& env, Ms timeout)
       for (int r = 0; r < env.world_size; ++r)
         if (!store.check({keys[r]})) missing.push_back(r);
     } catch (const std::exception&) {
-      SPA_THROW("rank {}: the master at {} went away while the group was forming (rank 0 failed: see its output)",
-                env.rank, master);
+      SPA_THROW("rank {}: {} went away while the group was forming (rank 0 failed: see its output)", env.rank,
+                file ? master : "the master at " + master);
     }
     SPA_THROW("{} did not join the group at {} within {} s (WORLD_SIZE={}): start every rank with the same "
-              "MASTER_ADDR, MASTER_PORT and WORLD_SIZE", rank_list(missing), master, seconds(timeout), env.world_size);
+              "{} and WORLD_SIZE", rank_list(missing), master, seconds(timeout), env.world_size, same);
   }
   for (int r = 0; r < env.world_size; ++r) {
     const auto v = store.get(keys[r]);
@@ -113,9 +160,12 @@ std::shared_ptr<ProcessGroup> ProcessGroup::join(const DistEnv& env, Ms timeout)
   }
 
   auto opts = c10d::ProcessGroupGloo::Options::create(timeout);
-  // The interface gloo's pairs use: GLOO_SOCKET_IFNAME as torch does, loopback for a local run,
-  // else the address this host's name resolves to.
-  if (const char* ifname = std::getenv("GLOO_SOCKET_IFNAME"); ifname && *ifname)
+  // The interface gloo's pairs use: loopback for a file store (one machine by construction),
+  // else GLOO_SOCKET_IFNAME as torch does, loopback for a local run, else the address this
+  // host's name resolves to.
+  if (file)
+    opts->devices.push_back(c10d::ProcessGroupGloo::createDeviceForHostname("127.0.0.1"));
+  else if (const char* ifname = std::getenv("GLOO_SOCKET_IFNAME"); ifname && *ifname)
     opts->devices.push_back(c10d::ProcessGroupGloo::createDeviceForInterface(ifname));
   else if (is_loopback(env.master_addr))
     opts->devices.push_back(c10d::ProcessGroupGloo::createDeviceForHostname("127.0.0.1"));

@@ -9,7 +9,9 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cstdlib>
 #include <fstream>
+#include <set>
 #include <sstream>
 #include <thread>
 
@@ -91,6 +93,84 @@ int run_cli(const std::vector<std::string>& args, const std::map<std::string, st
   if (out) *out = read_text(log);
   std::filesystem::remove(log);
   return rc;
+}
+
+std::vector<pid_t> children_of(pid_t pid) {
+  std::vector<pid_t> out;
+  std::error_code ec;
+  for (const auto& e : std::filesystem::directory_iterator("/proc", ec)) {
+    const std::string name = e.path().filename().string();
+    if (name.find_first_not_of("0123456789") != std::string::npos) continue;
+    // /proc/PID/stat: "PID (comm) state PPID ...", comm may hold spaces: read after the last ')'.
+    const std::string stat = read_text(e.path() / "stat");
+    const size_t close = stat.rfind(')');
+    if (close == std::string::npos) continue;
+    std::istringstream rest(stat.substr(close + 1));
+    std::string state;
+    pid_t ppid = -1;
+    if (rest >> state >> ppid && ppid == pid) out.push_back(static_cast<pid_t>(std::stol(name)));
+  }
+  return out;
+}
+
+std::map<std::string, std::string> environment_of(pid_t pid) {
+  std::map<std::string, std::string> out;
+  std::ifstream in("/proc/" + std::to_string(pid) + "/environ", std::ios::binary);
+  for (std::string kv; std::getline(in, kv, '\0');) {
+    const auto eq = kv.find('=');
+    if (eq != std::string::npos) out.emplace(kv.substr(0, eq), kv.substr(eq + 1));
+  }
+  return out;
+}
+
+namespace {
+
+// /proc/net/tcp{,6} write an address as 32-bit words in host (little-endian) byte order, in hex.
+std::string ipv4_of(const std::string& hex) {
+  const uint32_t v = static_cast<uint32_t>(std::stoul(hex, nullptr, 16));
+  return std::to_string(v & 255) + "." + std::to_string((v >> 8) & 255) + "." + std::to_string((v >> 16) & 255) + "." +
+         std::to_string(v >> 24);
+}
+
+}  // namespace
+
+std::vector<Listener> tcp_listeners(pid_t pid) {
+  const std::string proc = "/proc/" + std::to_string(pid);
+  std::set<std::string> inodes;  // of this process's sockets
+  std::error_code ec;
+  for (const auto& e : std::filesystem::directory_iterator(proc + "/fd", ec)) {
+    const auto target = std::filesystem::read_symlink(e.path(), ec).string();
+    if (!ec && target.rfind("socket:[", 0) == 0) inodes.insert(target.substr(8, target.size() - 9));
+  }
+  std::vector<Listener> out;
+  for (const char* table : {"/net/tcp", "/net/tcp6"}) {
+    std::ifstream in(proc + table);
+    std::string line;
+    std::getline(in, line);  // header
+    while (std::getline(in, line)) {
+      std::istringstream f(line);
+      std::string sl, local, remote, st, queues, timer, retr, uid, timeout, inode;
+      if (!(f >> sl >> local >> remote >> st >> queues >> timer >> retr >> uid >> timeout >> inode)) continue;
+      if (st != "0A" || !inodes.count(inode)) continue;  // 0A: LISTEN
+      const auto colon = local.find(':');
+      const std::string addr = local.substr(0, colon);
+      const int port = std::stoi(local.substr(colon + 1), nullptr, 16);
+      Listener l;
+      if (addr.size() == 8) {
+        l.address = ipv4_of(addr) + ":" + std::to_string(port);
+        l.loopback = l.address.rfind("127.", 0) == 0;
+      } else {
+        // ::1, or ::ffff:127.x.y.z; anything else (:: included) reaches other hosts.
+        const bool v4_mapped = addr.substr(0, 24) == "0000000000000000FFFF0000";
+        l.loopback = addr == "00000000000000000000000001000000" ||
+                     (v4_mapped && ipv4_of(addr.substr(24)).rfind("127.", 0) == 0);
+        l.address = "[" + addr + "]:" + std::to_string(port);
+        if (addr == std::string(32, '0')) l.address = "[::]:" + std::to_string(port);
+      }
+      out.push_back(l);
+    }
+  }
+  return out;
 }
 
 }  // namespace spa::test

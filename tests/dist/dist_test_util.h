@@ -1,4 +1,5 @@
-// Helpers of the dist tests: free loopback ports and child processes of build/spa-cli.
+// Helpers of the dist tests: free loopback ports, child processes of build/spa-cli, and what
+// /proc says about them.
 #pragma once
 #include <sys/types.h>
 
@@ -27,5 +28,16 @@ int wait_child(const Child& c, double limit_s);
 int run_cli(const std::vector<std::string>& args, const std::map<std::string, std::string>& env, std::string* out,
             double limit_s = 300);
 std::string read_text(const std::filesystem::path& p);
+
+// What /proc says about a running process (empty once it is gone): its children, its
+// environment, and the TCP sockets it listens on ("127.0.0.1:29500", "[::]:29500"), each with
+// whether the address is loopback.
+std::vector<pid_t> children_of(pid_t pid);
+std::map<std::string, std::string> environment_of(pid_t pid);
+struct Listener {
+  std::string address;
+  bool loopback = false;
+};
+std::vector<Listener> tcp_listeners(pid_t pid);
 
 }  // namespace spa::test

@@ -1,5 +1,5 @@
 // DistEnv: torchrun's and Slurm's variables give rank and size; bad or missing values are one
-// error naming the variable, its value and what is expected.
+// error naming the variable, its value and what is expected; SPA_RENDEZVOUS_FILE replaces the master.
 #include <gtest/gtest.h>
 
 #include <map>
@@ -76,6 +76,19 @@ TEST(DistEnv, BadValuesNameTheVariable) {
   EXPECT_NE(with("MASTER_PORT", "http").find("MASTER_PORT='http'"), std::string::npos);
   EXPECT_NE(with("MASTER_ADDR", "").find("MASTER_ADDR is not set"), std::string::npos);
   EXPECT_NE(error_of({{"RANK", "0"}}).find("RANK is set but WORLD_SIZE is not"), std::string::npos);
+}
+
+TEST(DistEnv, RendezvousFileNeedsNoMaster) {
+  const auto d = read_dist_env(env_of({{"RANK", "1"}, {"WORLD_SIZE", "2"}, {"SPA_RENDEZVOUS_FILE", "/run/x/store"},
+                                       {"MASTER_ADDR", "10.0.0.2"}, {"MASTER_PORT", "29555"}}), false);
+  ASSERT_TRUE(d);
+  EXPECT_EQ(d->rendezvous_file, "/run/x/store");
+  EXPECT_EQ(d->master_addr, "127.0.0.1") << "a file store joins ranks of one machine: gloo stays on loopback";
+  const std::map<std::string, std::string> none{{"RANK", "0"}, {"WORLD_SIZE", "2"}, {"SPA_RENDEZVOUS_FILE", ""}};
+  EXPECT_NE(error_of(none).find("SPA_RENDEZVOUS_FILE is set but empty"), std::string::npos) << error_of(none);
+  const auto tcp = read_dist_env(env_of({{"RANK", "0"}, {"WORLD_SIZE", "2"}, {"MASTER_ADDR", "127.0.0.1"}}), false);
+  ASSERT_TRUE(tcp);
+  EXPECT_EQ(tcp->rendezvous_file, "");
 }
 
 }  // namespace

@@ -2,12 +2,16 @@
 // 2 ranks give the avatar of one process with the same global batch and seed (to the tolerance
 // below), a checkpoint of either world size resumes on the other, a killed rank makes the
 // other exit non-zero naming it and leaves a checkpoint that resumes, bad environment values
-// are one clear line, and `spa launch` prefixes output and returns a failing rank's code.
+// are one clear line, and `spa launch` prefixes output, returns a failing rank's code, and joins
+// its ranks through a file in a private folder rather than an open port.
 #include <gtest/gtest.h>
 #include <signal.h>
+#include <sys/wait.h>
 
 #include <algorithm>
 #include <chrono>
+#include <functional>
+#include <set>
 #include <thread>
 
 #include "dist_test_util.h"
@@ -60,6 +64,12 @@ std::vector<std::string> train_args(const fs::path& out, std::vector<std::string
                              "--threads", "1", "--dist-timeout", "60"};
   a.insert(a.end(), extra.begin(), extra.end());
   return a;
+}
+
+size_t split_count(const std::string& text, const std::string& part) {
+  size_t n = 0;
+  for (size_t at = text.find(part); at != std::string::npos; at = text.find(part, at + 1)) ++n;
+  return n;
 }
 
 // One process (no group variables).
@@ -179,6 +189,8 @@ TEST(DistTrain, AKilledRankStopsTheOtherNamingIt) {
   EXPECT_NE(rc, -1) << "rank 0 still ran 60 s after rank 1 died";
   EXPECT_NE(rc, 0) << log0;
   EXPECT_NE(log0.find("rank 1 died"), std::string::npos) << log0;
+  // A TCPStore (RANK / MASTER_PORT set by hand): rank 0 says once that its port is open.
+  EXPECT_EQ(split_count(log0, "accepts unauthenticated connections from any host"), 1u) << log0;
   // The checkpoint is whole: one process continues it to the end.
   std::string log;
   EXPECT_EQ(run_cli(train_args(out, {"--resume"}), {}, &log), 0) << log;
@@ -212,6 +224,99 @@ TEST(DistTrain, LaunchReturnsAFailingRanksCode) {
   std::string none;
   EXPECT_NE(run_cli({"launch", "--nproc", "2"}, {}, &none), 0);
   EXPECT_NE(none.find("nothing to run"), std::string::npos) << none;
+}
+
+// What a `spa launch` run looked like from /proc while it ran (sampled every 50 ms).
+struct LaunchWatch {
+  int rc = -1;
+  int samples = 0;                      // samples that saw both ranks with their own environment
+  std::set<std::string> open;           // TCP listeners of a rank on a non-loopback address
+  std::set<std::string> master_ports;   // MASTER_PORT values the ranks were given
+  std::string rendezvous;               // SPA_RENDEZVOUS_FILE of the ranks
+  bool private_folder = true;           // its folder had mode 0700 whenever seen
+};
+
+// Runs `spa-cli launch ARGS`, watching its ranks; `stop` (if given) is called with the launch pid
+// on each sample once both ranks run, and may signal it.
+LaunchWatch watch_launch(const std::vector<std::string>& args, const fs::path& log,
+                         const std::function<void(pid_t)>& stop = nullptr) {
+  LaunchWatch w;
+  // An inherited MASTER_PORT must not become a rendezvous port.
+  const auto c = spawn_cli(args, {{"MASTER_PORT", std::to_string(free_port())}}, log);
+  const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(300);
+  int status = 0;
+  while (waitpid(c.pid, &status, WNOHANG) == 0) {
+    if (std::chrono::steady_clock::now() > until) {
+      kill(c.pid, SIGKILL);
+      waitpid(c.pid, &status, 0);
+      return w;
+    }
+    int ranks = 0;
+    for (const pid_t p : children_of(c.pid)) {
+      const auto env = environment_of(p);
+      if (!env.count("RANK")) continue;  // forked, not yet exec'd
+      ++ranks;
+      if (const auto it = env.find("SPA_RENDEZVOUS_FILE"); it != env.end()) {
+        w.rendezvous = it->second;
+        std::error_code ec;
+        const auto perms = fs::status(fs::path(w.rendezvous).parent_path(), ec).permissions();
+        if (!ec) w.private_folder &= (perms & fs::perms::mask) == fs::perms::owner_all;
+      }
+      if (const auto it = env.find("MASTER_PORT"); it != env.end()) w.master_ports.insert(it->second);
+      for (const auto& l : tcp_listeners(p))
+        if (!l.loopback) w.open.insert("rank pid " + std::to_string(p) + " listens on " + l.address);
+    }
+    if (ranks == 2) {
+      ++w.samples;
+      if (stop) stop(c.pid);
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  w.rc = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+  return w;
+}
+
+// `spa launch` ranks meet in c10d's FileStore on a file in a folder of mode 0700, not in a
+// TCPStore: no rank listens on a non-loopback address (LibTorch 1.13's TCPStore listens on every
+// interface, so the code before this test had rank 0 on [::]:MASTER_PORT for the whole run), no
+// rank gets a MASTER_PORT, and the folder is gone when launch returns.
+TEST(DistLaunch, RanksMeetInAPrivateFileNotAnOpenPort) {
+  TempDir dir("dist_launch_store");
+  auto a = train_args(dir / "avatar");
+  a.insert(a.begin(), {"launch", "--nproc", "2", "--"});
+  const auto w = watch_launch(a, dir / "launch.log");
+  const std::string log = read_text(dir / "launch.log");
+  ASSERT_EQ(w.rc, 0) << log;
+  EXPECT_GE(w.samples, 3) << "the run ended before both ranks could be watched\n" << log;
+  for (const auto& o : w.open) ADD_FAILURE() << o;
+  EXPECT_TRUE(w.master_ports.empty()) << "MASTER_PORT=" << *w.master_ports.begin();
+  ASSERT_FALSE(w.rendezvous.empty()) << "the ranks had no SPA_RENDEZVOUS_FILE\n" << log;
+  EXPECT_TRUE(w.private_folder) << fs::path(w.rendezvous).parent_path();
+  EXPECT_FALSE(fs::exists(fs::path(w.rendezvous).parent_path())) << "launch left its rendezvous folder";
+  EXPECT_NE(log.find("rank 0 of 2 (torchrun variables, rendezvous file " + w.rendezvous + ")"), std::string::npos)
+      << log;
+  EXPECT_EQ(log.find("unauthenticated"), std::string::npos) << "a file store has no port to warn about\n" << log;
+  EXPECT_TRUE(fs::exists(dir / "avatar" / "avatar.npz"));
+}
+
+// SIGTERM to launch stops the ranks, removes the folder, and launch exits with 128 + 15.
+TEST(DistLaunch, ASignalStopsTheRanksAndRemovesTheFolder) {
+  TempDir dir("dist_launch_signal");
+  auto a = train_args(dir / "avatar");
+  a.insert(a.begin(), {"launch", "--nproc", "2", "--"});
+  std::vector<pid_t> ranks;
+  const auto w = watch_launch(a, dir / "launch.log", [&](pid_t launch) {
+    if (!ranks.empty()) return;
+    ranks = children_of(launch);
+    kill(launch, SIGTERM);
+  });
+  const std::string log = read_text(dir / "launch.log");
+  EXPECT_EQ(w.rc, 128 + SIGTERM) << log;
+  EXPECT_NE(log.find("[launch] Terminated: stopping the ranks"), std::string::npos) << log;
+  ASSERT_EQ(ranks.size(), 2u);
+  for (const pid_t p : ranks) EXPECT_NE(::kill(p, 0), 0) << "rank pid " << p << " still runs";
+  ASSERT_FALSE(w.rendezvous.empty()) << log;
+  EXPECT_FALSE(fs::exists(fs::path(w.rendezvous).parent_path())) << "launch left its rendezvous folder";
 }
 
 // `spa eval` on 2 ranks (each a contiguous block of the frames, rank 0 gathering): the same

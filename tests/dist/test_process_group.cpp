@@ -1,20 +1,29 @@
-// The process group on loopback, two ranks as two threads of this process: sums, broadcasts and
-// the shard-weighted gradient all-reduce give the expected values on both; a port in use, an
-// unreachable master, a rank that never joins and a rank that stops answering are each one
-// clear error, the last within the timeout and naming the rank.
+// The process group on loopback, two ranks as two threads of this process, over either store (a
+// TCPStore on a free port, a FileStore in a private folder): sums, broadcasts and the
+// shard-weighted gradient all-reduce give the expected values on both; a port in use, an
+// unreachable master, a rank that never joins, a duplicated RANK, mismatched WORLD_SIZEs and a
+// rank that stops answering are each one clear error, the last within the timeout and naming the
+// rank. A TCPStore warns once that its port is open; a file store in a shared folder is refused.
 #include <gtest/gtest.h>
 #include <netinet/in.h>
+#include <spdlog/sinks/base_sink.h>
+#include <spdlog/spdlog.h>
 #include <sys/socket.h>
 #include <unistd.h>
 
 #include <atomic>
+#include <cstdio>
+#include <cstdlib>
 #include <functional>
+#include <mutex>
+#include <optional>
 #include <thread>
 
 #include "dist_test_util.h"
 #include "spa/core/error.h"
 #include "spa/dist/gradient_sync.h"
 #include "spa/dist/process_group.h"
+#include "test_util.h"
 
 namespace spa::dist {
 namespace {
@@ -30,6 +39,36 @@ DistEnv env_for(int rank, int world, int port) {
   e.source = "test";
   return e;
 }
+
+// Where a test's ranks meet: a free loopback port (TCPStore) or a new file in a folder of mode
+// 0700 (FileStore, as `spa launch` makes it).
+struct Rendezvous {
+  explicit Rendezvous(bool file) : file(file) {
+    std::filesystem::permissions(dir.path(), std::filesystem::perms::owner_all);
+  }
+  DistEnv env(int rank, int world) const {
+    auto e = env_for(rank, world, port);
+    if (file) e.rendezvous_file = (dir / "rendezvous").string();
+    return e;
+  }
+  bool file;
+  int port = test::free_port();
+  test::TempDir dir{"dist_rendezvous"};
+};
+
+// Each test below runs on both stores. A TCPStore's rank 0 warns about its open port (tested
+// once below); a FileStore must not warn.
+class ProcessGroupOn : public ::testing::TestWithParam<bool> {
+ protected:
+  void SetUp() override {
+    if (!GetParam()) allow_.emplace();
+  }
+  Rendezvous rz{GetParam()};
+
+ private:
+  std::optional<test::AllowWarnings> allow_;
+};
+std::string store_name(const ::testing::TestParamInfo<bool>& p) { return p.param ? "FileStore" : "TcpStore"; }
 
 // Runs body(rank) on `world` threads; an exception fails the test with its message.
 void on_ranks(int world, const std::function<void(int)>& body) {
@@ -54,10 +93,9 @@ std::string join_error(const DistEnv& env, milliseconds timeout) {
   return "";
 }
 
-TEST(ProcessGroup, TwoRanksSumBroadcastAndWeightGradients) {
-  const int port = test::free_port();
+TEST_P(ProcessGroupOn, TwoRanksSumBroadcastAndWeightGradients) {
   on_ranks(2, [&](int r) {
-    auto g = ProcessGroup::join(env_for(r, 2, port), std::chrono::seconds(30));
+    auto g = ProcessGroup::join(rz.env(r, 2), std::chrono::seconds(30));
     EXPECT_EQ(g->size(), 2);
     auto t = torch::full({3}, static_cast<float>(r + 1));
     g->allreduce_sum(t, "sum");
@@ -127,20 +165,41 @@ TEST(ProcessGroup, UnreachableMasterIsOneClearLine) {
   EXPECT_EQ(e.find('\n'), std::string::npos) << e;
 }
 
-TEST(ProcessGroup, ARankThatNeverJoinsIsNamed) {
-  const std::string e = join_error(env_for(0, 3, test::free_port()), milliseconds(1500));
+TEST_P(ProcessGroupOn, ARankThatNeverJoinsIsNamed) {
+  const std::string e = join_error(rz.env(0, 3), milliseconds(1500));
   EXPECT_NE(e.find("ranks 1, 2 did not join the group"), std::string::npos) << e;
+  EXPECT_NE(e.find(rz.file ? "the same SPA_RENDEZVOUS_FILE and WORLD_SIZE" : "the same MASTER_ADDR, MASTER_PORT"),
+            std::string::npos) << e;
 }
 
-TEST(ProcessGroup, MismatchedWorldSizesAreNamed) {
-  const int port = test::free_port();
+TEST_P(ProcessGroupOn, ADuplicatedRankIsNamed) {
+  // Ranks 0, 1 and a second 1: the second rank 1 to announce itself stops; the others form the group.
+  std::atomic<int> errors{0};
+  std::mutex m;
+  std::string message;
+  std::vector<std::thread> ts;
+  for (int r : {0, 1, 1})
+    ts.emplace_back([&, r] {
+      const std::string e = join_error(rz.env(r, 2), std::chrono::seconds(10));
+      if (!e.empty()) {
+        std::lock_guard<std::mutex> lock(m);
+        message = e;
+        ++errors;
+      }
+    });
+  for (auto& t : ts) t.join();
+  EXPECT_EQ(errors.load(), 1) << message;
+  EXPECT_NE(message.find("RANK 1 is used by two processes in the group"), std::string::npos) << message;
+}
+
+TEST_P(ProcessGroupOn, MismatchedWorldSizesAreNamed) {
   std::atomic<int> errors{0};
   std::string message;
   std::vector<std::thread> ts;
   for (int r = 0; r < 2; ++r)
     ts.emplace_back([&, r] {
       // Rank 1 believes in 3 ranks; rank 0 waits for 2.
-      auto env = env_for(r, r == 0 ? 2 : 3, port);
+      auto env = rz.env(r, r == 0 ? 2 : 3);
       const std::string e = join_error(env, std::chrono::seconds(3));
       if (!e.empty() && r == 0) message = e;
       if (!e.empty()) ++errors;
@@ -150,12 +209,11 @@ TEST(ProcessGroup, MismatchedWorldSizesAreNamed) {
   EXPECT_NE(message.find("rank 1 was started with WORLD_SIZE=3, rank 0 with 2"), std::string::npos) << message;
 }
 
-TEST(ProcessGroup, AHungRankIsNamedWithinTheTimeout) {
-  const int port = test::free_port();
+TEST_P(ProcessGroupOn, AHungRankIsNamedWithinTheTimeout) {
   std::atomic<bool> done{false};
   std::string error;
   on_ranks(2, [&](int r) {
-    auto g = ProcessGroup::join(env_for(r, 2, port), milliseconds(1000));
+    auto g = ProcessGroup::join(rz.env(r, 2), milliseconds(1000));
     if (r == 1) {
       // Joined, then never takes part (as a rank stuck in a long computation or stopped).
       while (!done) std::this_thread::sleep_for(milliseconds(20));
@@ -172,6 +230,51 @@ TEST(ProcessGroup, AHungRankIsNamedWithinTheTimeout) {
   EXPECT_NE(error.find("geometry step 7: rank 1 did not take part within the 1 s timeout"), std::string::npos)
       << error;
   EXPECT_EQ(error.find('\n'), std::string::npos) << error;
+}
+
+INSTANTIATE_TEST_SUITE_P(Stores, ProcessGroupOn, ::testing::Values(false, true), store_name);
+
+// Collects the warnings logged while it is installed.
+class WarningLog : public spdlog::sinks::base_sink<std::mutex> {
+ public:
+  std::vector<std::string> lines;
+
+ protected:
+  void sink_it_(const spdlog::details::log_msg& msg) override {
+    if (msg.level >= spdlog::level::warn) lines.emplace_back(msg.payload.begin(), msg.payload.end());
+  }
+  void flush_() override {}
+};
+
+TEST(ProcessGroup, ATcpStoreWarnsOnceThatItsPortIsOpen) {
+  // In a fresh process (the warning is once per process, and an earlier test may have given it):
+  // two groups, one after the other; the child's exit code is the number of warnings.
+  GTEST_FLAG_SET(death_test_style, "threadsafe");
+  test::AllowWarnings allow;
+  EXPECT_EXIT(
+      {
+        auto sink = std::make_shared<WarningLog>();
+        spdlog::default_logger()->sinks().push_back(sink);
+        for (int run = 0; run < 2; ++run) {
+          const int port = test::free_port();
+          on_ranks(2, [&](int r) { ProcessGroup::join(env_for(r, 2, port), std::chrono::seconds(30)); });
+        }
+        std::fflush(stderr);
+        std::_Exit(static_cast<int>(sink->lines.size()));
+      },
+      ::testing::ExitedWithCode(1), "rendezvous port [0-9]+ .*accepts unauthenticated connections from any host");
+}
+
+TEST(ProcessGroup, AFileStoreInASharedFolderIsRefused) {
+  test::TempDir dir("dist_shared");
+  std::filesystem::permissions(dir.path(), std::filesystem::perms::all);  // 0777, as a careless /tmp/x
+  auto env = env_for(0, 2, 0);
+  env.rendezvous_file = (dir / "rendezvous").string();
+  const std::string e = join_error(env, milliseconds(1000));
+  EXPECT_NE(e.find("is writable by other users (mode 777)"), std::string::npos) << e;
+  EXPECT_FALSE(std::filesystem::exists(dir / "rendezvous")) << "refused before the file is made";
+  env.rendezvous_file = (dir / "missing" / "rendezvous").string();
+  EXPECT_NE(join_error(env, milliseconds(1000)).find("does not exist"), std::string::npos);
 }
 
 }  // namespace

@@ -1,5 +1,6 @@
 // A data-parallel process group (issue #17): c10d's ProcessGroupGloo over a TCPStore that rank 0
-// serves at MASTER_ADDR:MASTER_PORT (dist_env.h), with errors that say what went wrong in one
+// serves at MASTER_ADDR:MASTER_PORT, or over a FileStore when SPA_RENDEZVOUS_FILE is set (one
+// machine, as `spa launch` runs it; dist_env.h), with errors that say what went wrong in one
 // line: a bad port, an unreachable master, ranks that never joined, and in every collective the
 // rank that died or hung (the others throw within the timeout instead of waiting forever).
 // A group of one (WORLD_SIZE=1 or no group at all) makes every collective a no-op.
@@ -19,8 +20,9 @@ constexpr std::chrono::seconds kDefaultTimeout{300};  // 5 minutes, torch's own 
 
 class ProcessGroup {
  public:
-  // Joins (rank 0 serves the store) and waits for every rank, at most `timeout`; the same
-  // timeout bounds every later collective.
+  // Joins (rank 0 serves the TCPStore; a file store's folder must be writable by this user
+  // only) and waits for every rank, at most `timeout`; the same timeout bounds every later
+  // collective. Rank 0 warns once that a TCPStore's port takes unauthenticated connections.
   static std::shared_ptr<ProcessGroup> join(const DistEnv& env, std::chrono::milliseconds timeout = kDefaultTimeout);
   // A group of one: no store, no sockets.
   static std::shared_ptr<ProcessGroup> single();
