@@ -1,6 +1,7 @@
 #include "spa/train/checkpoint.h"
 
 #include "spa/core/error.h"
+#include "spa/core/fs.h"
 
 namespace spa::train {
 
@@ -33,8 +34,10 @@ void write_checkpoint(const fs::path& path, const CheckpointState& s) {
 
 CheckpointState read_checkpoint(const fs::path& path, const std::map<std::string, torch::nn::Module*>& modules) {
   torch::serialize::InputArchive ar;
+  // Read through read_file_bytes (regular files only: a FIFO named checkpoint.pt would block).
+  const auto bytes = read_file_bytes(path);
   try {
-    ar.load_from(path.string());
+    ar.load_from(reinterpret_cast<const char*>(bytes.data()), bytes.size());
   } catch (const std::exception& e) {
     SPA_THROW("cannot read checkpoint '{}' ({}): delete it to start over", path.string(), e.what());
   }
@@ -77,7 +80,8 @@ CheckpointState read_checkpoint(const fs::path& path, const std::map<std::string
 
 void load_optimizer(const fs::path& path, torch::optim::Optimizer& optimizer) {
   torch::serialize::InputArchive ar;
-  ar.load_from(path.string());
+  const auto bytes = read_file_bytes(path);
+  ar.load_from(reinterpret_cast<const char*>(bytes.data()), bytes.size());
   torch::serialize::InputArchive sub;
   SPA_CHECK(ar.try_read("optimizer", sub), "checkpoint '{}' has no optimizer state", path.string());
   optimizer.load(sub);

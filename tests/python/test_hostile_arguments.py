@@ -257,6 +257,8 @@ def build_cases():
         add(Case(t, "seed", label, lambda c, v=v: train(c, seed=v)))
     for label, v in BAD_BOOLS:
         add(Case(t, "resume", label, lambda c, v=v: train(c, resume=v)))
+    add(Case(t, "resume", "checkpoint_fifo", lambda c: train(c, out=c.h["out_fifo_checkpoint"], resume=True),
+             names=("checkpoint",)))
     for label, v in BAD_INTS:
         if label in ("zero", "none", "int32_max", "int64_max", "np_big"):
             continue  # valid: stop after that many steps
@@ -564,6 +566,10 @@ def hostile(tmp_path_factory, world):
         os.remove(root / key / member)
         make(root / key / member)
         h[key] = str(root / key)
+    # A training output whose checkpoint.pt is a FIFO (what resume=True reads).
+    (root / "out_fifo_checkpoint").mkdir()
+    os.mkfifo(root / "out_fifo_checkpoint" / "checkpoint.pt")
+    h["out_fifo_checkpoint"] = str(root / "out_fifo_checkpoint")
     (root / "scratch").mkdir()
     return {"root": str(root), "hostile": h, "regressions": str(flat), "scratch": str(root / "scratch")}
 
