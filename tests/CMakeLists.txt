@@ -24,6 +24,7 @@ endfunction()
 foreach(area core dist io body data geometry losses nn mesh avatar train eval render export pipeline synth cli)
   add_subdirectory(${area})
 endforeach()
+add_subdirectory(docs)  # tracked text: no figure dated by a sitting, no machine's paths
 add_subdirectory(fuzz)  # the libFuzzer targets build (clang) and run briefly
 
 # The layer order of docs/ARCHITECTURE.md: no area includes one above it (issue #20).
