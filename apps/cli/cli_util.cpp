@@ -41,7 +41,8 @@ std::optional<int> parse_args(CLI::App& app, const std::vector<std::string>& arg
 void add_dist_options(CLI::App& app, DistOptions& options) {
   app.add_flag("--dist", options.dist,
                "join a data-parallel group from RANK, WORLD_SIZE, MASTER_ADDR, MASTER_PORT (torchrun's names; RANK + "
-               "WORLD_SIZE alone also join) or from Slurm's SLURM_PROCID / SLURM_NTASKS");
+               "WORLD_SIZE alone also join) or from Slurm's SLURM_PROCID / SLURM_NTASKS; with SPA_RENDEZVOUS_FILE "
+               "(as spa launch sets it) the ranks of this machine meet in that file instead of on MASTER_PORT");
   app.add_option("--dist-timeout", options.timeout_s,
                  "seconds a rank waits for the others in any collective before stopping with an error naming the "
                  "missing rank")
