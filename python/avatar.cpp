@@ -202,31 +202,108 @@ Avatar.load(dir, model=None): model is a BodyModel or a model file; None uses th
 was trained with. Parameters (params=) are a dict of the X-Humans keys ((B, N) arrays, hands 45-d
 relative to the hand mean: spa.load_params' result), a params file, or None for the avatar's
 template pose.)")
-      .def_static("load", &load_avatar, py::arg("dir"), py::arg("model") = py::none())
+      .def_static("load", &load_avatar, py::arg("dir"), py::arg("model") = py::none(), R"(Loads an avatar folder.
+
+Parameters
+----------
+dir : str, bytes or os.PathLike
+    An avatar folder as spa train / spa.train / Avatar.compose wrote it (avatar.json + avatar.npz,
+    or composition.json).
+model : BodyModel, str, os.PathLike or None
+    The body model to pose it with (the layout must match the one it was trained on); None: the
+    model file recorded in the avatar.
+
+Returns
+-------
+Avatar)")
       .def("pose", &pose, py::arg("params") = py::none(),
-           "Poses the points: (points (B, N, 3) float32, normals (B, N, 3) float32 unit, labels (N,) int64 part "
-           "ids, colours (N, 3) float32 in 0..1). params: None, a params file (a regular file), or a dict of "
-           "(B, N) array_likes of finite real numbers; a batch too big for the memory left raises MemoryError.")
+           R"(Poses the avatar's points.
+
+Parameters
+----------
+params : dict, str, os.PathLike or None
+    None: the avatar's template pose. A params file (a regular file: .pkl / .json / .npz), or a dict
+    of SMPL-X parameters as spa.load_params returns: {key: (B, n) array_like of finite real numbers},
+    axis-angle in radians, transl in metres, hands 45-d relative to the hand mean.
+
+Returns
+-------
+points : (B, N, 3) float32
+    Posed points, metres.
+normals : (B, N, 3) float32
+    Unit normals.
+labels : (N,) int64
+    Part id per point, 0..7 (BodyModel.part_names).
+colours : (N, 3) float32
+    RGB in 0..1.
+
+Raises MemoryError when the batch does not fit in the memory left.)")
       .def("mesh", &mesh_of, py::arg("params") = py::none(), py::arg("mesher") = "spectral",
            py::arg("resolution") = 0, py::arg("depth") = 9, py::arg("color_neighbours") = 4,
-           "One posed mesh as `spa animate` writes it: (V (n, 3) float32, F (m, 3) int64, colours (n, 3) uint8). "
-           "params must have one row. resolution 0..2048 (0 = auto), depth 1..16, color_neighbours 1..1024.")
+           R"(One posed, coloured mesh, as `spa animate` writes it.
+
+Parameters
+----------
+params : dict, str, os.PathLike or None
+    One pose (B = 1), as for pose().
+mesher : str
+    'spectral' (spa's own) or 'open3d' (Poisson, with the Open3D plugin).
+resolution : int
+    spectral: grid cells per axis, 0..2048 (0 = automatic).
+depth : int
+    open3d: octree depth, 1..16.
+color_neighbours : int
+    Points whose colours each vertex blends, 1..1024.
+
+Returns
+-------
+V : (n, 3) float32
+    Vertices, metres.
+F : (m, 3) int64
+    Triangles (indices into V).
+colours : (n, 3) uint8
+    RGB per vertex.)")
       .def("compose", &compose, py::arg("donor"), py::arg("parts"), py::arg("mode") = "texture",
            py::arg("out") = py::none(), py::arg("force") = false,
-           "Virtual try-on: this avatar with `parts` (names such as 'head,left_hand', a list of names or part ids) "
-           "taken from donor (an Avatar or folder); mode 'texture' (appearance only) or 'points'. Written to out "
-           "(a new or empty folder; force=True replaces an earlier composed avatar there, a folder with "
-           "composition.json, and still refuses any other), or to a temporary folder removed with the returned "
-           "Avatar.")
-      .def_property_readonly("root", [](const Avatar& a) { return a.avatar.root.string(); })
-      .def_property_readonly("composed", [](const Avatar& a) { return a.avatar.composed(); })
-      .def_property_readonly("num_points", [](const Avatar& a) { return a.avatar.num_points(); })
-      .def_property_readonly("model_path", [](const Avatar& a) { return a.model_path.string(); })
+           R"(Virtual try-on: this avatar with some body parts taken from a donor.
+
+Parameters
+----------
+donor : Avatar, str or os.PathLike
+    The avatar (or avatar folder) the parts come from; same body model layout.
+parts : str or list of str / int
+    Part names such as 'head,left_hand', a list of names, or part ids 0..7 (BodyModel.part_names).
+mode : str
+    'texture' (the donor's appearance on this avatar's points) or 'points' (the donor's points).
+out : str, os.PathLike or None
+    A new or empty folder to write the composed avatar to; None: a temporary folder removed with
+    the returned Avatar.
+force : bool
+    Replace an earlier composed avatar in out (a folder with composition.json); any other
+    non-empty folder is still refused.
+
+Returns
+-------
+Avatar
+    The composed avatar.)")
+      .def_property_readonly("root", [](const Avatar& a) { return a.avatar.root.string(); },
+                             "str: the avatar folder.")
+      .def_property_readonly("composed", [](const Avatar& a) { return a.avatar.composed(); },
+                             "bool: True for a composed avatar (Avatar.compose / spa compose).")
+      .def_property_readonly("num_points", [](const Avatar& a) { return a.avatar.num_points(); },
+                             "int: N, the number of points.")
+      .def_property_readonly("model_path", [](const Avatar& a) { return a.model_path.string(); },
+                             "str: the body model file the avatar poses with.")
       .def_property_readonly("config", [](const Avatar& a) {
         return json_to_py(a.avatar.components.front().geometry->config);
       }, "The resolved training config (a dict).")
       .def("template_params", [](const Avatar& a) { return params_to_py(pipeline::template_params(a.avatar, *a.model)); },
-           "The avatar's template pose as a params dict (B = 1).")
+           R"(The avatar's template pose.
+
+Returns
+-------
+dict
+    {key: (1, n) float32} SMPL-X parameters (the keys of spa.load_params), axis-angle in radians.)")
       .def("__repr__", [](const Avatar& a) {
         return fmt::format("spa.Avatar('{}', N={}{})", a.avatar.root.string(), a.avatar.num_points(),
                            a.avatar.composed() ? ", composed" : "");

@@ -129,20 +129,42 @@ Output forward(const BodyModel& self, const py::dict& kwargs, bool return_verts,
 
 const char* kForwardDoc = R"(Poses the model (smplx.SMPLX.forward's keywords and defaults).
 
-Parameters (numpy array_likes of finite real numbers: any float or int dtype, any layout, read-only
-or not; each (B, N) or (N,), or (B, N/3, 3); a missing one is zero; B is the largest row count
-given, rows of 1 are broadcast, else batch_size; a batch too big for the memory left raises
-MemoryError with the size it needs):
-  betas (B, nb), expression (B, ne)     nb / ne up to the model's components
-  global_orient, jaw_pose, leye_pose, reye_pose, transl (B, 3)
-  body_pose (B, 63)                     joints 1..21, axis-angle
-  left_hand_pose, right_hand_pose       (B, num_pca_comps) with use_pca, else (B, 45) axis-angle,
-                                        relative to the hand mean unless flat_hand_mean
-  return_verts, return_full_pose, return_shaped   as smplx; pose2rot must be True
-  pose_correctives                      False skips the pose blend shapes (spa's --no-correctives)
-Returns a BodyModelOutput: vertices (B, V, 3), joints (B, J', 3) (55 + extra vertex joints +
-landmarks), A (B, 55, 4, 4), v_shaped (B, V, 3), full_pose (B, 165) or None, and the parameters
-as used (B, N) each.)";
+Every array parameter is a numpy array_like of finite real numbers (any float or int dtype, any
+layout, read-only or not), (B, n), (n,) or (B, n/3, 3); a missing one is zero. B is the largest row
+count given (rows of 1 are broadcast), else batch_size. Angles are axis-angle in radians.
+
+Parameters
+----------
+betas : (B, nb) array_like
+    Shape coefficients, nb up to the model's.
+global_orient : (B, 3) array_like
+    Root rotation.
+body_pose : (B, 63) array_like
+    Joints 1..21.
+left_hand_pose, right_hand_pose : (B, num_pca_comps) or (B, 45) array_like
+    PCA coefficients with use_pca, else 15 joints' axis-angle, relative to the hand mean unless
+    flat_hand_mean.
+transl : (B, 3) array_like
+    Translation, metres.
+expression : (B, ne) array_like
+    Expression coefficients, ne up to the model's.
+jaw_pose, leye_pose, reye_pose : (B, 3) array_like
+    Jaw and eye rotations.
+return_verts, return_full_pose, return_shaped : bool
+    As smplx: compute vertices, return full_pose (B, 165), return v_shaped.
+pose2rot : bool
+    Must be True (axis-angle inputs).
+pose_correctives : bool
+    False skips the pose blend shapes (spa's --no-correctives).
+
+Returns
+-------
+BodyModelOutput
+    vertices (B, V, 3) float32 metres, joints (B, J', 3) (55 + extra vertex joints + landmarks),
+    A (B, 55, 4, 4), v_shaped (B, V, 3), full_pose (B, 165) or None, and the parameters as used,
+    (B, n) float32 each.
+
+Raises MemoryError (with the size it needs) when the batch does not fit in the memory left.)";
 
 }  // namespace
 
@@ -153,16 +175,18 @@ void bind_body_model(py::module_& m) {
       .def_readonly("A", &Output::A, "(B, 55, 4, 4) float32 rest-relative bone transforms (without transl)")
       .def_readonly("v_shaped", &Output::v_shaped, "(B, V, 3) float32 rest-pose shaped vertices")
       .def_readonly("full_pose", &Output::full_pose, "(B, 165) float32 with return_full_pose, else None")
-      .def_readonly("betas", &Output::betas)
-      .def_readonly("expression", &Output::expression)
-      .def_readonly("global_orient", &Output::global_orient)
-      .def_readonly("body_pose", &Output::body_pose)
-      .def_readonly("left_hand_pose", &Output::left_hand_pose)
-      .def_readonly("right_hand_pose", &Output::right_hand_pose)
-      .def_readonly("jaw_pose", &Output::jaw_pose)
-      .def_readonly("leye_pose", &Output::leye_pose)
-      .def_readonly("reye_pose", &Output::reye_pose)
-      .def_readonly("transl", &Output::transl);
+      .def_readonly("betas", &Output::betas, "(B, nb) float32 shape coefficients as used")
+      .def_readonly("expression", &Output::expression, "(B, ne) float32 expression coefficients as used")
+      .def_readonly("global_orient", &Output::global_orient, "(B, 3) float32 root rotation as used, axis-angle, radians")
+      .def_readonly("body_pose", &Output::body_pose, "(B, 63) float32 body pose as used, axis-angle, radians")
+      .def_readonly("left_hand_pose", &Output::left_hand_pose,
+                    "(B, 45) float32 left hand pose as used (PCA expanded), axis-angle, radians")
+      .def_readonly("right_hand_pose", &Output::right_hand_pose,
+                    "(B, 45) float32 right hand pose as used (PCA expanded), axis-angle, radians")
+      .def_readonly("jaw_pose", &Output::jaw_pose, "(B, 3) float32 jaw rotation as used, axis-angle, radians")
+      .def_readonly("leye_pose", &Output::leye_pose, "(B, 3) float32 left eye rotation as used, axis-angle, radians")
+      .def_readonly("reye_pose", &Output::reye_pose, "(B, 3) float32 right eye rotation as used, axis-angle, radians")
+      .def_readonly("transl", &Output::transl, "(B, 3) float32 translation as used, metres");
 
   auto forward_fn = [](const BodyModel& self, py::object betas, py::object global_orient, py::object body_pose,
                        py::object left_hand_pose, py::object right_hand_pose, py::object transl, py::object expression,
@@ -185,12 +209,27 @@ void bind_body_model(py::module_& m) {
 
   py::class_<BodyModel> cls(m, "BodyModel", R"(An SMPL-X body model (.npz / .pkl, v1.0 or v1.1, any V and F).
 
-BodyModel(model_path, num_betas=10, num_expression_coeffs=10, use_pca=True, num_pca_comps=6,
-          flat_hand_mean=False, batch_size=1, gender="neutral", ext="npz")
-as smplx.SMPLX: model_path is the file (a regular file), or a folder holding SMPLX_<GENDER>.<ext>
-(gender a plain name, ext npz or pkl). X-Humans and spa's own files use 45-d hand poses: pass
-use_pca=False for those. num_betas, num_expression_coeffs >= 0 (capped at the model's); num_pca_comps
-1..the model's hand components; batch_size >= 1 (MemoryError when its rows cannot fit).)");
+The constructor's arguments are smplx.SMPLX's.
+
+Parameters
+----------
+model_path : str, bytes or os.PathLike
+    The model file (a regular file), or a folder holding SMPLX_<GENDER>.<ext>.
+num_betas, num_expression_coeffs : int
+    Shape and expression coefficients used, >= 0 (capped at the model's).
+use_pca : bool
+    Hand poses as PCA coefficients; X-Humans and spa's own files use 45-d hand poses: pass
+    use_pca=False for those.
+num_pca_comps : int
+    With use_pca: 1..the model's hand components.
+flat_hand_mean : bool
+    Hand poses relative to the flat hand instead of the mean hand.
+batch_size : int
+    Rows when no parameter gives B, >= 1 (MemoryError when they cannot fit).
+gender : str
+    With a folder: the file's gender, a plain name (neutral, male, female).
+ext : str
+    With a folder: npz or pkl.)");
   cls.def(py::init([](const py::object& model_path, int64_t num_betas, int64_t num_expression_coeffs, bool use_pca,
                       int num_pca_comps, bool flat_hand_mean, int64_t batch_size, const std::string& gender,
                       const std::string& ext) {
@@ -213,29 +252,30 @@ use_pca=False for those. num_betas, num_expression_coeffs >= 0 (capped at the mo
         std::vector<std::string> names;
         for (int i = 0; i < body::kNumParts; ++i) names.push_back(body::part_name(i));
         return names;
-      })
+      }, "list of str: the 8 part names, indexed by part id (parts, Avatar labels)")
       .def_property_readonly_static("joint_names", [](const py::object&) {
         std::vector<std::string> names;
         for (int j = 0; j < body::kNumSmplxJoints; ++j) names.push_back(body::joint_name(j));
         return names;
-      })
+      }, "list of str: the 55 SMPL-X joint names, in joint order")
       .def_property_readonly("v_template", [](const BodyModel& s) { return from_tensor(s.model.v_template()); },
                              "(V, 3) float32 rest vertices")
       .def_property_readonly("lbs_weights", [](const BodyModel& s) { return from_tensor(s.model.lbs_weights()); },
                              "(V, 55) float32 skinning weights")
       .def_property_readonly("J_regressor", [](const BodyModel& s) { return from_tensor(s.model.J_regressor()); },
-                             "(55, V) float32")
-      .def_property_readonly("model_path", [](const BodyModel& s) { return s.path.string(); })
-      .def_property_readonly("layout", [](const BodyModel& s) { return s.model.layout(); })
-      .def_property_readonly("num_vertices", [](const BodyModel& s) { return s.model.num_vertices(); })
-      .def_property_readonly("num_faces", [](const BodyModel& s) { return s.model.num_faces(); })
-      .def_property_readonly("num_joints", [](const BodyModel& s) { return s.model.num_joints(); })
-      .def_readonly("num_betas", &BodyModel::num_betas)
-      .def_readonly("num_expression_coeffs", &BodyModel::num_expression_coeffs)
-      .def_readonly("use_pca", &BodyModel::use_pca)
-      .def_readonly("num_pca_comps", &BodyModel::num_pca_comps)
-      .def_readonly("flat_hand_mean", &BodyModel::flat_hand_mean)
-      .def_readonly("batch_size", &BodyModel::batch_size)
+                             "(55, V) float32 joint regressor (joints = J_regressor @ vertices)")
+      .def_property_readonly("model_path", [](const BodyModel& s) { return s.path.string(); }, "str: the model file")
+      .def_property_readonly("layout", [](const BodyModel& s) { return s.model.layout(); },
+                             "str: \"v1.1\" (300 shape + 100 expression) or \"v1.0\" (10 + 10), with the counts if non-standard")
+      .def_property_readonly("num_vertices", [](const BodyModel& s) { return s.model.num_vertices(); }, "int: V")
+      .def_property_readonly("num_faces", [](const BodyModel& s) { return s.model.num_faces(); }, "int: F")
+      .def_property_readonly("num_joints", [](const BodyModel& s) { return s.model.num_joints(); }, "int: 55")
+      .def_readonly("num_betas", &BodyModel::num_betas, "int: shape coefficients used (nb)")
+      .def_readonly("num_expression_coeffs", &BodyModel::num_expression_coeffs, "int: expression coefficients used (ne)")
+      .def_readonly("use_pca", &BodyModel::use_pca, "bool: hand poses are PCA coefficients")
+      .def_readonly("num_pca_comps", &BodyModel::num_pca_comps, "int: hand PCA coefficients with use_pca")
+      .def_readonly("flat_hand_mean", &BodyModel::flat_hand_mean, "bool: hand poses relative to the flat hand")
+      .def_readonly("batch_size", &BodyModel::batch_size, "int: rows when no parameter gives B")
       .def("__repr__", [](const BodyModel& s) {
         return fmt::format("spa.BodyModel('{}', V={}, F={}, layout={}, num_betas={}, use_pca={})", s.path.string(),
                            s.model.num_vertices(), s.model.num_faces(), s.model.layout(), s.num_betas,

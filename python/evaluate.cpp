@@ -65,12 +65,38 @@ void bind_evaluate(py::module_& m) {
         py::arg("seed") = 0, py::arg("baselines") = true,
         R"(Evaluates an Avatar against a subject's scans, as `spa eval` (same options, same numbers).
 
-Returns metrics.json's content: {'rows': [{'frame', 'method' (avatar | smplx | scan-points),
-'region' (all | hands | face), 'cd_mm', 'cd_max_mm', 'nc', 'iou', 'bbox_iou', 'seconds',
-'iou_cells', 'detached' (mesh pieces apart from the largest, in the region), 'train_pose_deg' (mean
-body-joint rotation to the nearest training pose of the subject; -1: no train split)}], 'train_seconds'}, plus 'markdown' (the mean table). subject: an X-Humans subject folder; split: train | test;
-frames: a range 'A:B' (B exclusive, either side may be empty); samples >= 1 and iou_grid 2..1024
-(MemoryError when they cannot fit); seed an int >= 0.)");
+Parameters
+----------
+avatar : Avatar
+    The avatar to evaluate.
+subject : str, bytes or os.PathLike
+    An X-Humans subject folder.
+split : str
+    'train' or 'test'.
+frames : str
+    A range 'A:B' of the split's frames (B exclusive, either side may be empty); '' = all.
+mesher : str
+    'spectral' or 'open3d' (the avatar's points are meshed before measuring).
+samples : int
+    Surface samples per mesh, >= 1.
+iou_grid : int
+    Cells per axis of the volumetric IoU grid, 2..1024.
+seed : int
+    Sampling seed, >= 0.
+baselines : bool
+    Also measure the posed SMPL-X body and the meshed scan points (reference rows).
+
+Returns
+-------
+dict
+    metrics.json's content (docs/reference/formats.md): {'rows': [{'frame', 'method' (avatar |
+    smplx | scan-points), 'region' (all | hands | face), 'cd_mm' (mm), 'cd_max_mm' (mm), 'nc'
+    (0..1), 'iou', 'bbox_iou', 'seconds', 'iou_cells', 'detached' (mesh pieces apart from the
+    largest, in the region), 'train_pose_deg' (mean body-joint rotation to the nearest training
+    pose of the subject, degrees; -1: no train split)}], 'train_seconds'}, plus 'markdown' (the
+    mean table, str).
+
+Raises MemoryError when samples or iou_grid cannot fit in the memory left.)");
 }
 
 }  // namespace spa::python

@@ -98,21 +98,69 @@ void bind_io(py::module_& m) {
   // `from spa.io import read_ply` needs the submodule in sys.modules.
   py::module_::import("sys").attr("modules")["spa.io"] = io;
   io.def("read_npz", &read_npz, py::arg("path"),
-         "Reads an .npz (path: str, bytes or os.PathLike naming a regular file): {name: ndarray} with the stored "
-         "dtypes (object arrays are skipped).");
+         R"(Reads an .npz with spa's reader.
+
+Parameters
+----------
+path : str, bytes or os.PathLike
+    A regular file.
+
+Returns
+-------
+dict
+    {name: ndarray} with the stored dtypes and shapes (object arrays are skipped).)");
   io.def("write_npz", &write_npz, py::arg("path"), py::arg("arrays"), py::arg("compress") = true,
-         "Writes {name: array_like} (numeric or bool arrays of any shape and layout, up to 32 dimensions; names "
-         "without '/', '\\' or NUL) as an .npz that numpy.load reads. path must not be a folder, FIFO or device.");
+         R"(Writes arrays as an .npz that numpy.load reads.
+
+Parameters
+----------
+path : str, bytes or os.PathLike
+    A new file or a regular file (not a folder, FIFO or device).
+arrays : dict
+    {name: array_like}: numeric or bool arrays of any shape and layout, up to 32 dimensions; names
+    without '/', '\' or NUL.
+compress : bool
+    Deflate each array.)");
   io.def("read_pickle", &read_pickle, py::arg("path"),
-         "Reads a pickle of data (dicts, lists, numbers, strings, numpy arrays, scipy sparse made dense) without "
-         "running code: other globals raise spa.Error. path names a regular file.");
+         R"(Reads a pickle of data without running code.
+
+Parameters
+----------
+path : str, bytes or os.PathLike
+    A regular file.
+
+Returns
+-------
+object
+    Dicts, lists, numbers, strings and numpy arrays (scipy sparse matrices made dense); any other
+    global raises spa.Error.)");
   io.def("read_ply", &read_ply, py::arg("path"),
-         "Reads a PLY mesh or point cloud: {'vertices': (V, 3) float32, 'faces': (F, 3) int64, and when present "
-         "'normals' (V, 3) float32, 'colors' (V, 3) uint8, 'labels' (V,) int32}.");
+         R"(Reads a PLY mesh or point cloud.
+
+Parameters
+----------
+path : str, bytes or os.PathLike
+    A regular file (ASCII or binary PLY).
+
+Returns
+-------
+dict
+    'vertices' (V, 3) float32 (metres for spa's files), 'faces' (F, 3) int64, and when present
+    'normals' (V, 3) float32, 'colors' (V, 3) uint8, 'labels' (V,) int32.)");
   io.def("write_ply", &write_ply, py::arg("path"), py::arg("mesh"), py::arg("binary") = true,
-         "Writes a PLY: mesh is a dict as read_ply returns, a tuple (V, F[, colours]) as Avatar.mesh returns, or "
-         "(N, 3) points. Vertices and normals (V, 3) finite real numbers (any float or int dtype, any layout), faces "
-         "(F, 3) integers in 0..V-1, colours (V, 3) uint8 0..255 or floats 0..1, labels (V,) int32-range integers.");
+         R"(Writes a PLY mesh or point cloud.
+
+Parameters
+----------
+path : str, bytes or os.PathLike
+    A new file or a regular file (not a folder, FIFO or device).
+mesh : dict, tuple or (N, 3) array_like
+    A dict as read_ply returns, a tuple (V, F[, colours]) as Avatar.mesh returns, or (N, 3) points.
+    Vertices and normals (V, 3) finite real numbers (any float or int dtype, any layout), faces
+    (F, 3) integers in 0..V-1, colours (V, 3) uint8 0..255 or floats 0..1, labels (V,) int32-range
+    integers.
+binary : bool
+    Binary little-endian PLY; False writes ASCII.)");
 }
 
 }  // namespace spa::python

@@ -26,7 +26,12 @@ PYBIND11_MODULE(spa, m) {
         else throw py::value_error("spa.set_log_level level: " + py::repr(py::str(level)).cast<std::string>() +
                                    " (valid: quiet, normal, verbose)");
       },
-      py::arg("level"), "spa's log lines on stderr: level a str, quiet | normal | verbose (the CLI's --quiet / --verbose).");
+      py::arg("level"), R"(Sets how much spa logs on stderr.
+
+Parameters
+----------
+level : str
+    'quiet' (warnings and errors), 'normal' or 'verbose' (the CLI's --quiet / --verbose).)");
   m.def(
       "set_threads", [](int n) {
         // More threads than this only thrash (and OpenMP aborts when it cannot create them).
@@ -36,6 +41,15 @@ PYBIND11_MODULE(spa, m) {
                                 std::to_string(kMaxThreads) + ")");
         spa::configure_runtime({n});
       },
-      py::arg("n"), "LibTorch and OpenMP threads spa uses: n an int in 0..1024 (0 = all hardware threads).");
-  m.def("get_threads", &spa::runtime_threads);
+      py::arg("n"), R"(Sets the LibTorch and OpenMP threads spa uses.
+
+Parameters
+----------
+n : int
+    0..1024; 0 = all hardware threads.)");
+  m.def("get_threads", &spa::runtime_threads, R"(The LibTorch and OpenMP threads spa uses.
+
+Returns
+-------
+int)");
 }

@@ -87,17 +87,33 @@ void bind_params(py::module_& m) {
   m.def("load_params", &load_params, py::arg("path"), py::arg("model") = py::none(),
         R"(Reads SMPL-X parameters (.pkl / .json / .npz with the X-Humans keys) with spa's reader.
 
-path: a regular file (str, bytes or os.PathLike); model: None or a BodyModel.
-Returns {key: (B, N) float32}. Without model: the keys the file holds; with a BodyModel: every key,
-missing ones zero, betas / expression widened to the model's defaults (what `spa pose` poses).
+Parameters
+----------
+path : str, bytes or os.PathLike
+    A regular file.
+model : BodyModel or None
+    None: the keys the file holds; a BodyModel: every key, missing ones zero, betas / expression
+    widened to the model's (what `spa pose` poses).
+
+Returns
+-------
+dict
+    {key: (B, n) float32}: axis-angle poses in radians (hands 45-d, relative to the hand mean),
+    transl in metres, betas / expression coefficients.
+
 Bad sizes and NaN / inf in the file raise spa.Error naming the file and key.)");
   m.def("save_params", &save_params, py::arg("path"), py::arg("params"),
         R"(Writes {key: (B, N) or (N,) array} as .pkl (the X-Humans layout), .npz or .json by extension.
 
-params: a dict with str keys (the X-Humans names); values array_likes of finite real numbers (any
-float or int dtype and layout), (N,), (B, N) or (B, N/3, 3). Missing keys are written as zeros; the
-widths are checked (hands 45, body_pose 63, betas / expression any, the rest 3). path: a new file
-or a regular file (not a folder, FIFO or device).)");
+Parameters
+----------
+path : str, bytes or os.PathLike
+    A new file or a regular file (not a folder, FIFO or device); .pkl, .npz or .json.
+params : dict
+    {key: array_like} with the X-Humans names; values finite real numbers (any float or int dtype
+    and layout), (n,), (B, n) or (B, n/3, 3): axis-angle in radians, transl in metres. Missing keys
+    are written as zeros; the widths are checked (hands 45, body_pose 63, betas / expression any,
+    the rest 3).)");
 }
 
 }  // namespace spa::python

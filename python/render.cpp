@@ -68,13 +68,31 @@ void bind_render(py::module_& m) {
   m.def("render", &render, py::arg("mesh"), py::arg("width") = 512, py::arg("height") = 512,
         py::arg("color") = "vertex", py::arg("yaw") = 0.0f, py::arg("pitch") = 0.0f, py::arg("fov") = 30.0f,
         py::arg("supersample") = 2, py::arg("background") = std::array<int, 3>{255, 255, 255},
-        R"(Renders a mesh (a dict as spa.io.read_ply returns, a tuple (V, F[, colours]) as Avatar.mesh
-returns) or points ((N, 3), or a mesh without faces) to an (height, width, 3) uint8 RGB image.
-Vertices (V, 3) finite real numbers (any float or int dtype and layout), faces (F, 3) integers in
-0..V-1, colours (V, 3) uint8 or floats 0..1. width, height 1..16384 and supersample 1..8 with
-width x height x supersample^2 at most 2^30 rays; color: vertex | texture | labels | normals |
-grey; yaw / pitch finite degrees; fov vertical degrees in 0..180 (0 = orthographic); background
-three ints 0..255.)");
+        R"(Renders a mesh or points to an RGB image.
+
+Parameters
+----------
+mesh : dict, tuple or (N, 3) array_like
+    A dict as spa.io.read_ply returns, a tuple (V, F[, colours]) as Avatar.mesh returns, or points
+    ((N, 3), or a mesh without faces). Vertices (V, 3) finite real numbers, metres (any float or
+    int dtype and layout), faces (F, 3) integers in 0..V-1, colours (V, 3) uint8 or floats 0..1.
+width, height : int
+    Image size in pixels, 1..16384.
+color : str
+    'vertex', 'texture', 'labels', 'normals' or 'grey'.
+yaw, pitch : float
+    Camera rotation about the body, finite degrees.
+fov : float
+    Vertical field of view, degrees in 0..180 (0 = orthographic).
+supersample : int
+    Rays per pixel and axis, 1..8 (width x height x supersample^2 at most 2^30 rays).
+background : sequence of 3 int
+    RGB 0..255.
+
+Returns
+-------
+(height, width, 3) uint8
+    The RGB image.)");
 }
 
 }  // namespace spa::python

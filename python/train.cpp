@@ -134,16 +134,39 @@ void bind_train(py::module_& m) {
         py::arg("resume") = false, py::arg("stop_after") = py::none(), py::arg("force") = false,
         R"(Trains an avatar from a subject folder, as `spa train` (the same avatar for the same seed).
 
-model: a BodyModel or a model file; out: the avatar folder, new or empty (a non-empty one is
-refused; force=True replaces an earlier spa train output there, a folder with avatar.json,
-train_config.json or checkpoint.pt, removed whole). preset: tiny | demo | cpu | paper
-(default: the config's "preset", else cpu); config: a dict or JSON file patched over the preset
-(train_config.json's keys, JSON values: no NaN or inf). seed, stop_after: None or an int >= 0.
-progress(info) is called after every step with {'stage', 'step',
-'stage_steps', 'done', 'total', 'loss': {term: value}}; returning False stops the run.
-Ctrl-C or an exception from progress stops at a checkpoint, then is re-raised; resume=True
-continues from out/checkpoint.pt. Returns {'completed', 'steps_done', 'steps_total', 'seconds',
-'out'}; the avatar: spa.Avatar.load(out).)");
+Parameters
+----------
+model : BodyModel, str or os.PathLike
+    The body model (or model file) to train with.
+subject : str, bytes or os.PathLike
+    A subject folder in the X-Humans layout.
+out : str, bytes or os.PathLike
+    The avatar folder, new or empty (a non-empty one is refused unless resume or force).
+preset : str or None
+    tiny | demo | cpu | paper; None: the config's "preset", else cpu.
+config : dict, str, os.PathLike or None
+    A dict or JSON file patched over the preset (the keys of docs/reference/config.md, JSON
+    values: no NaN or inf).
+progress : callable or None
+    progress(info) is called after every step with {'stage', 'step', 'stage_steps', 'done',
+    'total', 'loss': {term: value}}; returning False stops the run.
+seed : int or None
+    >= 0; None: the config's (0).
+resume : bool
+    Continue from out/checkpoint.pt.
+stop_after : int or None
+    >= 0: stop after this many steps in total, as if interrupted.
+force : bool
+    Replace an earlier spa train output in out (a folder with avatar.json, train_config.json or
+    checkpoint.pt, removed whole).
+
+Returns
+-------
+dict
+    {'completed' (bool), 'steps_done', 'steps_total' (int), 'seconds' (float, wall time), 'out'
+    (str)}; the avatar: spa.Avatar.load(out).
+
+Ctrl-C or an exception from progress stops at a checkpoint, then is re-raised.)");
 }
 
 }  // namespace spa::python

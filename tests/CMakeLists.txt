@@ -25,6 +25,7 @@ foreach(area core dist io body data geometry losses nn mesh avatar train eval re
   add_subdirectory(${area})
 endforeach()
 add_subdirectory(docs)  # tracked text: no figure dated by a sitting, no machine's paths
+add_subdirectory(reference)  # docs/reference/ matches what the code gives (scripts/gen_reference.py --check)
 add_subdirectory(fuzz)  # the libFuzzer targets build (clang) and run briefly
 
 # The layer order of docs/ARCHITECTURE.md: no area includes one above it (issue #20).

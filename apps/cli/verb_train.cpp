@@ -1,7 +1,11 @@
 // spa train --model MODEL.npz --subject DIR --out AVATAR [--preset tiny|demo|cpu|paper]
 //           [--config FILE.json] [--resume | --force] [--seed N] [--threads N] [--stop-after N] [--eval-test]
 //           [--dist] [--dist-timeout SECONDS]   (data parallel; see docs/guide/distributed.md)
+// spa train --print-config [--preset P] [--config FILE.json] [--seed N]   (the resolved config; no training)
 #include <fmt/ranges.h>
+
+#include <algorithm>
+#include <cstdio>
 
 #include "spa/body/smplx_model.h"
 #include "spa/cli/cli_util.h"
@@ -25,10 +29,12 @@ int verb_train(const Args& args) {
   int64_t seed = -1, stop_after = -1;
   int eval_frames = 0;
   CommonOptions common;
-  app.add_option("--model", model_path, "SMPL-X model file (.npz / .pkl)")->required();
-  app.add_option("--subject", subject, "subject folder in the X-Humans layout")->required();
-  app.add_option("--out", out, "output avatar folder: a new or empty folder (or an earlier run's, with --resume)")
-      ->required();
+  bool print_config = false;
+  auto* model_opt = app.add_option("--model", model_path, "SMPL-X model file (.npz / .pkl)")->required();
+  auto* subject_opt = app.add_option("--subject", subject, "subject folder in the X-Humans layout")->required();
+  auto* out_opt =
+      app.add_option("--out", out, "output avatar folder: a new or empty folder (or an earlier run's, with --resume)")
+          ->required();
   app.add_option("--preset", preset, fmt::format("training preset: {} (default cpu, or the config's)",
                                                  fmt::join(train::TrainOptions::preset_names(), " | ")));
   app.add_option("--config", config_path, "JSON config patched over the preset (keys of train_config.json)");
@@ -40,8 +46,14 @@ int verb_train(const Args& args) {
   app.add_option("--stop-after", stop_after, "stop after this many steps in total, as if interrupted (testing)");
   app.add_flag("--eval-test", eval_test, "afterwards, report point CD / NC on the test split (and of the body alone)");
   app.add_option("--eval-frames", eval_frames, "with --eval-test: at most this many test frames (0 = all)");
+  app.add_flag("--print-config", print_config,
+               "print the resolved config (JSON) of --preset, --config, --seed and --stop-after, and exit without "
+               "training (--model, --subject and --out are then not needed)");
   add_dist_options(app, dist_options);
   add_common_options(app, common);
+  // --print-config needs no inputs: CLI11 checks required options while parsing, so relax them first.
+  if (std::find(args.begin(), args.end(), "--print-config") != args.end())
+    for (auto* opt : {model_opt, subject_opt, out_opt}) opt->required(false);
   if (auto rc = parse_args(app, args)) return *rc;
   apply_common_options(common);
 
@@ -53,6 +65,10 @@ int verb_train(const Args& args) {
   auto options = train::TrainOptions::resolve(preset, config, config_path.empty() ? "config" : config_path);
   if (seed >= 0) options.seed = static_cast<uint64_t>(seed);
   if (stop_after >= 0) options.stop_after = stop_after;
+  if (print_config) {
+    std::printf("%s\n", options.to_json().dump(2).c_str());
+    return 0;
+  }
 
   const auto model = body::SmplxModel::load(model_path);
   train::TrainRequest req;
