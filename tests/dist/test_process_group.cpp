@@ -213,7 +213,9 @@ TEST_P(ProcessGroupOn, AHungRankIsNamedWithinTheTimeout) {
   std::atomic<bool> done{false};
   std::string error;
   on_ranks(2, [&](int r) {
-    auto g = ProcessGroup::join(rz.env(r, 2), milliseconds(1000));
+    // 5 s, not 1: the same timeout bounds the join, and on a loaded machine (ctest -j2 beside the
+    // fuzz build) rank 1 has missed a 1 s connect to rank 0's TCPStore.
+    auto g = ProcessGroup::join(rz.env(r, 2), milliseconds(5000));
     if (r == 1) {
       // Joined, then never takes part (as a rank stuck in a long computation or stopped).
       while (!done) std::this_thread::sleep_for(milliseconds(20));
@@ -227,7 +229,7 @@ TEST_P(ProcessGroupOn, AHungRankIsNamedWithinTheTimeout) {
     }
     done = true;
   });
-  EXPECT_NE(error.find("geometry step 7: rank 1 did not take part within the 1 s timeout"), std::string::npos)
+  EXPECT_NE(error.find("geometry step 7: rank 1 did not take part within the 5 s timeout"), std::string::npos)
       << error;
   EXPECT_EQ(error.find('\n'), std::string::npos) << error;
 }
