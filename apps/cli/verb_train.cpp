@@ -2,6 +2,7 @@
 //           [--config FILE.json] [--resume | --force] [--seed N] [--threads N] [--stop-after N] [--eval-test]
 //           [--dist] [--dist-timeout SECONDS]   (data parallel; see docs/guide/distributed.md)
 // spa train --print-config [--preset P] [--config FILE.json] [--seed N]   (the resolved config; no training)
+// spa train --list-presets   (the built-in presets, presets/*.json, each with its description)
 #include <fmt/ranges.h>
 
 #include <algorithm>
@@ -15,6 +16,7 @@
 #include "spa/data/xhumans.h"
 #include "spa/dist/process_group.h"
 #include "spa/train/point_metrics.h"
+#include "spa/train/presets.h"
 #include "spa/train/trainer.h"
 
 namespace spa::cli {
@@ -30,6 +32,7 @@ int verb_train(const Args& args) {
   int eval_frames = 0;
   CommonOptions common;
   bool print_config = false;
+  bool list_presets = false;
   auto* model_opt = app.add_option("--model", model_path, "SMPL-X model file (.npz / .pkl)")->required();
   auto* subject_opt = app.add_option("--subject", subject, "subject folder in the X-Humans layout")->required();
   auto* out_opt =
@@ -49,13 +52,22 @@ int verb_train(const Args& args) {
   app.add_flag("--print-config", print_config,
                "print the resolved config (JSON) of --preset, --config, --seed and --stop-after, and exit without "
                "training (--model, --subject and --out are then not needed)");
+  app.add_flag("--list-presets", list_presets,
+               "list the presets (name and description; their files: presets/*.json, installed to share/spa/presets) "
+               "and exit");
   add_dist_options(app, dist_options);
   add_common_options(app, common);
   // --print-config needs no inputs: CLI11 checks required options while parsing, so relax them first.
-  if (std::find(args.begin(), args.end(), "--print-config") != args.end())
+  if (std::find(args.begin(), args.end(), "--print-config") != args.end() ||
+      std::find(args.begin(), args.end(), "--list-presets") != args.end())
     for (auto* opt : {model_opt, subject_opt, out_opt}) opt->required(false);
   if (auto rc = parse_args(app, args)) return *rc;
   apply_common_options(common);
+  if (list_presets) {
+    for (const auto& p : train::builtin_presets())
+      std::printf("%-6s %s\n", p.name.c_str(), train::preset_description(train::builtin_preset_json(p.name)).c_str());
+    return 0;
+  }
 
   // The group first: a bad RANK / WORLD_SIZE is reported before the model and scans are read.
   const auto group = join_dist_group(dist_options, common);
