@@ -178,9 +178,20 @@ TEST_P(ProcessGroupOn, ADuplicatedRankIsNamed) {
   std::mutex m;
   std::string message;
   std::vector<std::thread> ts;
+  std::atomic<int> finished{0};
   for (int r : {0, 1, 1})
     ts.emplace_back([&, r] {
-      const std::string e = join_error(rz.env(r, 2), std::chrono::seconds(10));
+      std::shared_ptr<ProcessGroup> g;
+      std::string e;
+      try {
+        g = ProcessGroup::join(rz.env(r, 2), std::chrono::seconds(10));
+      } catch (const std::exception& ex) {
+        e = ex.what();
+      }
+      ++finished;
+      // The group (rank 0 serves the store) stays until every thread has joined or failed: a late
+      // duplicate must meet the store, not a master that has already left.
+      while (finished.load() < 3) std::this_thread::sleep_for(std::chrono::milliseconds(10));
       if (!e.empty()) {
         std::lock_guard<std::mutex> lock(m);
         message = e;
